@@ -1,0 +1,47 @@
+cmake_minimum_required(VERSION 3.25)
+project(pinna VERSION 0.1.0 LANGUAGES CXX)
+
+option(PINNA_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(PINNA_STRICT "Treat compiler warnings as errors" OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  # The geometry is ~1000x slower at -O0; default to an optimised build.
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+find_package(glm REQUIRED)
+find_package(CLI11 REQUIRED)
+
+add_library(pinna_warnings INTERFACE)
+target_compile_options(pinna_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow=local
+                       $<$<BOOL:${PINNA_STRICT}>:-Werror>)
+
+# One static library per pipeline stage; dependencies point downstream.
+add_library(pinna_core STATIC src/core/diagnostics.cpp)
+target_include_directories(pinna_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_features(pinna_core PUBLIC cxx_std_17)
+target_link_libraries(pinna_core PUBLIC glm::glm PRIVATE pinna_warnings)
+target_compile_definitions(pinna_core PUBLIC PINNA_VERSION="${PROJECT_VERSION}")
+
+add_library(pinna_grammar STATIC src/grammar/lexer.cpp src/grammar/parser.cpp)
+target_link_libraries(pinna_grammar PUBLIC pinna_core PRIVATE pinna_warnings)
+
+add_library(pinna_eval STATIC src/eval/eval.cpp)
+target_link_libraries(pinna_eval PUBLIC pinna_grammar PRIVATE pinna_warnings)
+
+add_executable(pinna src/cli/main.cpp)
+target_link_libraries(pinna PRIVATE pinna_eval CLI11::CLI11 pinna_warnings)
+
+if(PINNA_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
