@@ -1,0 +1,16 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_executable(pinna_tests
+  unit/lexer_test.cpp
+  unit/parser_test.cpp
+  unit/eval_test.cpp
+  unit/bad_scripts_test.cpp
+  unit/docs_test.cpp
+  unit/cli_test.cpp)
+target_link_libraries(pinna_tests PRIVATE pinna_eval GTest::gtest_main pinna_warnings)
+target_compile_definitions(pinna_tests PRIVATE
+  PINNA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  PINNA_EXE="$<TARGET_FILE:pinna>")
+add_dependencies(pinna_tests pinna)
+gtest_discover_tests(pinna_tests DISCOVERY_TIMEOUT 60)

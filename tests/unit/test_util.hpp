@@ -1,0 +1,76 @@
+// Helpers shared by the unit tests.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+
+#include "pinna/eval.hpp"
+#include "pinna/grammar.hpp"
+
+namespace pinna::test {
+
+inline std::string readText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+/// Evaluates `src` as "test.ear"; `files` serves imports from memory.
+inline Scene evalString(const std::string& src, Diagnostics& diags,
+                        const std::map<std::string, std::string>& files = {},
+                        std::vector<Define> defines = {}) {
+  EvalOptions opts;
+  opts.defines = std::move(defines);
+  opts.readFile = [files](const std::string& path, std::string& text, std::string& err) {
+    auto it = files.find(path);
+    if (it == files.end()) {
+      err = "no such file or not readable";
+      return false;
+    }
+    text = it->second;
+    return true;
+  };
+  return evaluateSource("test.ear", src, opts, diags);
+}
+
+/// The brief diagnostics of evaluating `src`.
+inline std::string diagnose(const std::string& src, const std::map<std::string, std::string>& files = {},
+                            std::vector<Define> defines = {}) {
+  Diagnostics diags;
+  evalString(src, diags, files, std::move(defines));
+  return diags.formatBrief();
+}
+
+/// Expects the first diagnostic of `src` to be an error at `loc` ("line:col")
+/// whose message contains `text`.
+inline void expectError(const std::string& src, const std::string& loc, const std::string& text) {
+  Diagnostics diags;
+  evalString(src, diags);
+  ASSERT_TRUE(diags.hasErrors()) << "no error for:\n" << src;
+  const Diagnostic& d = diags.all().front();
+  std::string got = std::to_string(d.range.begin.line) + ":" + std::to_string(d.range.begin.col);
+  EXPECT_EQ(got, loc) << diags.formatBrief();
+  EXPECT_NE(d.message.find(text), std::string::npos) << diags.formatBrief();
+}
+
+/// A small valid scene prefix: a path `p` with 2 segments and a section `s`.
+inline const char* kPrefix = R"(path p {
+  start (0, 0, 0)
+  curve (0, 0, 3), (0, 0, 6), (0, 0, 10)
+  smooth (0, 0, 14), (0, 0, 20)
+}
+section s {
+  start (1, 0)
+  anchor a
+  curve (1, 1), (-1, 1), (-1, 0)
+  anchor b
+  curve (-1, -1), (1, -1), (1, 0)
+}
+)";
+
+}  // namespace pinna::test
