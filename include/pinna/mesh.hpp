@@ -1,0 +1,64 @@
+// pinna — the polygon mesh passed between the geometry stages.
+//
+// Consumed and produced by sweep, join, smooth and export. Positions are in
+// mm. Faces are CCW seen from outside, stored flattened: face f has
+// faceSizes[f] vertices (4 = quad, kept for subdivision; 3 = triangle)
+// starting at the running sum of the sizes before it. Each face remembers the
+// part it came from (an index into partNames).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "pinna/math.hpp"
+
+namespace pinna {
+
+using PartId = int32_t;
+
+struct Mesh {
+  std::vector<Vec3> positions;
+  std::vector<int32_t> faceSizes;
+  std::vector<int32_t> faceVerts;
+  std::vector<PartId> facePart;
+  std::vector<std::string> partNames;
+
+  size_t faceCount() const { return faceSizes.size(); }
+  /// Appends `other`, offsetting its indices and part ids.
+  void append(const Mesh& other);
+};
+
+/// The same surface with every face split into triangles (a quad along its
+/// shorter diagonal, a larger polygon as a fan).
+Mesh triangulated(const Mesh& m);
+
+/// Moves every position by `t` (mm); flips the winding when det(t) < 0 so the
+/// faces stay CCW seen from outside.
+Mesh transformed(const Mesh& m, const Mat4& t);
+
+/// Per-corner normals for display: a corner averages the area-weighted
+/// normals of the faces around its vertex that lie within `creaseAngle`
+/// radians of its own face, so flat caps keep a sharp rim. Returns one
+/// normal per entry of faceVerts.
+std::vector<Vec3> cornerNormals(const Mesh& m, double creaseAngle);
+
+/// Topology and size figures of a mesh, computed independently of how it was made.
+struct MeshStats {
+  size_t vertices = 0, faces = 0, triangles = 0;  // triangles after splitting faces
+  size_t boundaryEdges = 0;      // edges with one face: 0 when closed
+  size_t nonManifoldEdges = 0;   // edges with more than two faces
+  size_t misorientedEdges = 0;   // edges whose two faces run the same way along them
+  size_t nonManifoldVertices = 0;  // vertices whose faces form more than one fan
+  size_t components = 0;         // connected by shared edges
+  size_t degenerateFaces = 0;    // faces of (near) zero area
+  double area = 0;               // mm^2
+  double volume = 0;             // mm^3, signed: positive when oriented outward
+  Vec3 min{0}, max{0};           // bounding box
+  bool closed() const { return boundaryEdges == 0 && faces > 0; }
+  bool manifold() const { return nonManifoldEdges == 0 && nonManifoldVertices == 0 && misorientedEdges == 0; }
+};
+
+MeshStats meshStats(const Mesh& m);
+
+}  // namespace pinna

@@ -1,0 +1,194 @@
+#include "pinna/mesh.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numeric>
+#include <functional>
+#include <set>
+
+namespace pinna {
+
+void Mesh::append(const Mesh& o) {
+  int32_t vbase = static_cast<int32_t>(positions.size());
+  PartId pbase = static_cast<PartId>(partNames.size());
+  positions.insert(positions.end(), o.positions.begin(), o.positions.end());
+  faceSizes.insert(faceSizes.end(), o.faceSizes.begin(), o.faceSizes.end());
+  for (int32_t v : o.faceVerts) faceVerts.push_back(v + vbase);
+  for (PartId p : o.facePart) facePart.push_back(p + pbase);
+  partNames.insert(partNames.end(), o.partNames.begin(), o.partNames.end());
+}
+
+Mesh triangulated(const Mesh& m) {
+  Mesh t;
+  t.positions = m.positions;
+  t.partNames = m.partNames;
+  size_t at = 0;
+  for (size_t f = 0; f < m.faceSizes.size(); ++f) {
+    int n = m.faceSizes[f];
+    const int32_t* v = &m.faceVerts[at];
+    auto tri = [&](int32_t a, int32_t b, int32_t c) {
+      t.faceSizes.push_back(3);
+      t.faceVerts.insert(t.faceVerts.end(), {a, b, c});
+      t.facePart.push_back(m.facePart.empty() ? 0 : m.facePart[f]);
+    };
+    if (n == 4) {
+      double d02 = glm::length(m.positions[v[0]] - m.positions[v[2]]);
+      double d13 = glm::length(m.positions[v[1]] - m.positions[v[3]]);
+      if (d02 <= d13) {
+        tri(v[0], v[1], v[2]);
+        tri(v[0], v[2], v[3]);
+      } else {
+        tri(v[0], v[1], v[3]);
+        tri(v[1], v[2], v[3]);
+      }
+    } else {
+      for (int i = 1; i + 1 < n; ++i) tri(v[0], v[i], v[i + 1]);
+    }
+    at += static_cast<size_t>(n);
+  }
+  return t;
+}
+
+Mesh transformed(const Mesh& m, const Mat4& t) {
+  Mesh r = m;
+  for (Vec3& p : r.positions) p = Vec3(t * glm::dvec4(p, 1.0));
+  if (glm::determinant(glm::dmat3(t)) < 0) {
+    size_t at = 0;
+    for (int32_t n : r.faceSizes) {
+      std::reverse(r.faceVerts.begin() + static_cast<long>(at), r.faceVerts.begin() + static_cast<long>(at + n));
+      at += static_cast<size_t>(n);
+    }
+  }
+  return r;
+}
+
+namespace {
+
+// Newell's method: twice the area vector of a planar or near-planar polygon.
+Vec3 faceAreaVector(const Mesh& m, size_t at, int n) {
+  Vec3 s(0);
+  for (int i = 0; i < n; ++i) {
+    const Vec3& a = m.positions[m.faceVerts[at + i]];
+    const Vec3& b = m.positions[m.faceVerts[at + (i + 1) % n]];
+    s += glm::cross(a, b);
+  }
+  return 0.5 * s;
+}
+
+}  // namespace
+
+std::vector<Vec3> cornerNormals(const Mesh& m, double creaseAngle) {
+  size_t nf = m.faceSizes.size();
+  std::vector<Vec3> faceN(nf);
+  std::vector<size_t> start(nf);
+  std::vector<std::vector<size_t>> vertFaces(m.positions.size());
+  size_t at = 0;
+  for (size_t f = 0; f < nf; ++f) {
+    start[f] = at;
+    faceN[f] = faceAreaVector(m, at, m.faceSizes[f]);
+    for (int i = 0; i < m.faceSizes[f]; ++i) vertFaces[m.faceVerts[at + i]].push_back(f);
+    at += static_cast<size_t>(m.faceSizes[f]);
+  }
+  double cosLimit = std::cos(creaseAngle);
+  std::vector<Vec3> out(m.faceVerts.size());
+  for (size_t f = 0; f < nf; ++f) {
+    Vec3 own = faceN[f];
+    double ol = glm::length(own);
+    for (int i = 0; i < m.faceSizes[f]; ++i) {
+      int32_t v = m.faceVerts[start[f] + i];
+      Vec3 sum(0);
+      for (size_t g : vertFaces[v]) {
+        double gl = glm::length(faceN[g]);
+        if (g == f || (ol > 0 && gl > 0 && glm::dot(own, faceN[g]) >= cosLimit * ol * gl)) sum += faceN[g];
+      }
+      double l = glm::length(sum);
+      out[start[f] + i] = l > 0 ? sum / l : (ol > 0 ? own / ol : Vec3(0, 0, 1));
+    }
+  }
+  return out;
+}
+
+MeshStats meshStats(const Mesh& m) {
+  MeshStats s;
+  s.vertices = m.positions.size();
+  s.faces = m.faceSizes.size();
+  if (!m.positions.empty()) {
+    s.min = s.max = m.positions[0];
+    for (const Vec3& p : m.positions) s.min = glm::min(s.min, p), s.max = glm::max(s.max, p);
+  }
+  // Directed edges: (a, b) -> count. An edge of a closed, oriented manifold
+  // appears once each way.
+  std::map<std::pair<int32_t, int32_t>, int> directed;
+  std::vector<int32_t> parent(m.positions.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](int32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  size_t at = 0;
+  double vol6 = 0;
+  for (size_t f = 0; f < s.faces; ++f) {
+    int n = m.faceSizes[f];
+    s.triangles += static_cast<size_t>(n - 2);
+    Vec3 av = faceAreaVector(m, at, n);
+    double area = glm::length(av);
+    s.area += area;
+    double extent = 0;
+    for (int i = 0; i < n; ++i) {
+      int32_t a = m.faceVerts[at + i], b = m.faceVerts[at + (i + 1) % n];
+      directed[{a, b}]++;
+      parent[find(a)] = find(b);
+      extent = std::max(extent, glm::length(m.positions[a] - m.positions[b]));
+    }
+    if (area <= 1e-12 * std::max(1.0, extent * extent)) ++s.degenerateFaces;
+    const Vec3& p0 = m.positions[m.faceVerts[at]];
+    for (int i = 1; i + 1 < n; ++i)
+      vol6 += glm::dot(p0, glm::cross(m.positions[m.faceVerts[at + i]], m.positions[m.faceVerts[at + i + 1]]));
+    at += static_cast<size_t>(n);
+  }
+  s.volume = vol6 / 6.0;
+  for (const auto& [e, c] : directed) {
+    if (e.first > e.second && directed.count({e.second, e.first})) continue;  // counted from the other side
+    auto rev = directed.find({e.second, e.first});
+    int back = rev == directed.end() ? 0 : rev->second;
+    int total = c + back;
+    if (total == 1) ++s.boundaryEdges;
+    else if (total > 2) ++s.nonManifoldEdges;
+    else if (c == 2 || back == 2) ++s.misorientedEdges;
+  }
+  // Vertex manifoldness: the faces around a vertex must form one fan.
+  std::vector<std::vector<std::pair<int32_t, int32_t>>> around(m.positions.size());
+  at = 0;
+  for (size_t f = 0; f < s.faces; ++f) {
+    int n = m.faceSizes[f];
+    for (int i = 0; i < n; ++i) {
+      int32_t prev = m.faceVerts[at + (i + n - 1) % n], v = m.faceVerts[at + i], next = m.faceVerts[at + (i + 1) % n];
+      around[v].push_back({next, prev});
+    }
+    at += static_cast<size_t>(n);
+  }
+  std::vector<bool> used(m.positions.size(), false);
+  for (size_t v = 0; v < around.size(); ++v) {
+    if (around[v].empty()) continue;
+    used[v] = true;
+    // Union the corner wedges that share a neighbour; one group = one fan.
+    std::map<int32_t, int32_t> grp;
+    std::function<int32_t(int32_t)> root = [&](int32_t x) {
+      auto it = grp.find(x);
+      if (it == grp.end() || it->second == x) return grp[x] = x;
+      return it->second = root(it->second);
+    };
+    for (const auto& [a, b] : around[v]) grp[root(a)] = root(b);
+    std::set<int32_t> roots;
+    for (const auto& [a, b] : around[v]) roots.insert(root(a));
+    if (roots.size() > 1) ++s.nonManifoldVertices;
+  }
+  std::set<int32_t> comps;
+  for (size_t v = 0; v < used.size(); ++v)
+    if (used[v]) comps.insert(find(static_cast<int32_t>(v)));
+  s.components = comps.size();
+  return s;
+}
+
+}  // namespace pinna
