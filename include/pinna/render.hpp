@@ -1,0 +1,27 @@
+// pinna — preview pictures.
+//
+// Consumes a Mesh (mm, model axes); produces PNG bytes rendered offscreen
+// with Mesa's OSMesa (llvmpipe): orthographic, the model framed to fill most
+// of the picture, skin shading with a key and a fill light, 2x supersampled.
+#pragma once
+
+#include <string>
+
+#include "pinna/mesh.hpp"
+
+namespace pinna {
+
+enum class View { Lateral, Medial, Front, Top, ThreeQuarter };
+
+struct RenderOptions {
+  View view = View::Lateral;
+  int width = 800, height = 800;  // pixels, 16 to 4096
+};
+
+/// Parses "lateral", "medial", "front", "top" or "three-quarter".
+bool viewFromName(const std::string& name, View& view);
+
+/// Renders `mesh` to PNG bytes. False (with `error`) on failure.
+bool renderPng(const Mesh& mesh, const RenderOptions& opts, std::string& png, std::string& error);
+
+}  // namespace pinna

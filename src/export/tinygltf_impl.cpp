@@ -1,0 +1,206 @@
+// glTF reading and writing: the only file that sees tinygltf.
+#include <tiny_gltf.h>
+
+#include <cstring>
+#include <sstream>
+
+#include "pinna/export.hpp"
+
+namespace pinna {
+
+Vec3 toGltf(const Vec3& p) { return Vec3(p.x, p.z, -p.y) * 0.001; }
+Vec3 fromGltf(const Vec3& p) { return Vec3(p.x, -p.z, p.y) * 1000.0; }
+
+namespace {
+
+template <typename T>
+size_t appendBytes(std::vector<unsigned char>& buf, const std::vector<T>& v) {
+  while (buf.size() % 4) buf.push_back(0);  // 4-byte alignment for every view
+  size_t at = buf.size();
+  buf.resize(at + v.size() * sizeof(T));
+  if (!v.empty()) std::memcpy(buf.data() + at, v.data(), v.size() * sizeof(T));
+  return at;
+}
+
+}  // namespace
+
+std::string encodeGltf(const ExportModel& model, bool binary) {
+  tinygltf::Model gm;
+  gm.asset.version = "2.0";
+  gm.asset.generator = std::string("pinna ") + PINNA_VERSION;
+  gm.defaultScene = 0;
+  tinygltf::Material skin;
+  skin.name = "skin";
+  skin.pbrMetallicRoughness.baseColorFactor = {0.80, 0.57, 0.47, 1.0};
+  skin.pbrMetallicRoughness.metallicFactor = 0.0;
+  skin.pbrMetallicRoughness.roughnessFactor = 0.6;
+  skin.doubleSided = false;
+  gm.materials.push_back(skin);
+  tinygltf::Buffer buffer;
+  tinygltf::Scene scene;
+  scene.name = "pinna";
+  for (const ExportNode& node : model.nodes) {
+    Mesh tri = triangulated(node.mesh);
+    std::vector<Vec3> normals = cornerNormals(tri, 50.0 * 3.14159265358979 / 180.0);
+    // One glTF vertex per (position, normal) pair, in first-use order.
+    std::vector<float> pos, nrm;
+    std::vector<uint32_t> idx;
+    std::map<std::pair<int32_t, std::array<float, 3>>, uint32_t> seen;
+    float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
+    for (size_t c = 0; c < tri.faceVerts.size(); ++c) {
+      Vec3 g = toGltf(tri.positions[tri.faceVerts[c]]);
+      Vec3 gn = glm::normalize(Vec3(normals[c].x, normals[c].z, -normals[c].y));
+      std::array<float, 3> nk = {float(gn.x), float(gn.y), float(gn.z)};
+      auto key = std::make_pair(tri.faceVerts[c], nk);
+      auto it = seen.find(key);
+      if (it == seen.end()) {
+        uint32_t id = static_cast<uint32_t>(pos.size() / 3);
+        it = seen.emplace(key, id).first;
+        for (int k = 0; k < 3; ++k) {
+          float v = float(g[k]);
+          pos.push_back(v);
+          lo[k] = std::min(lo[k], v);
+          hi[k] = std::max(hi[k], v);
+          nrm.push_back(nk[static_cast<size_t>(k)]);
+        }
+      }
+      idx.push_back(it->second);
+    }
+    if (idx.empty()) continue;
+    auto addView = [&](size_t offset, size_t length, int target) {
+      tinygltf::BufferView v;
+      v.buffer = 0;
+      v.byteOffset = offset;
+      v.byteLength = length;
+      v.target = target;
+      gm.bufferViews.push_back(v);
+      return static_cast<int>(gm.bufferViews.size()) - 1;
+    };
+    auto addAccessor = [&](int view, int compType, size_t count, int type) {
+      tinygltf::Accessor a;
+      a.bufferView = view;
+      a.componentType = compType;
+      a.count = count;
+      a.type = type;
+      gm.accessors.push_back(a);
+      return static_cast<int>(gm.accessors.size()) - 1;
+    };
+    size_t pOff = appendBytes(buffer.data, pos);
+    int pAcc = addAccessor(addView(pOff, pos.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER),
+                           TINYGLTF_COMPONENT_TYPE_FLOAT, pos.size() / 3, TINYGLTF_TYPE_VEC3);
+    gm.accessors[pAcc].minValues = {lo[0], lo[1], lo[2]};
+    gm.accessors[pAcc].maxValues = {hi[0], hi[1], hi[2]};
+    size_t nOff = appendBytes(buffer.data, nrm);
+    int nAcc = addAccessor(addView(nOff, nrm.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER),
+                           TINYGLTF_COMPONENT_TYPE_FLOAT, nrm.size() / 3, TINYGLTF_TYPE_VEC3);
+    size_t iOff = appendBytes(buffer.data, idx);
+    int iAcc = addAccessor(addView(iOff, idx.size() * 4, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER),
+                           TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, idx.size(), TINYGLTF_TYPE_SCALAR);
+    tinygltf::Primitive prim;
+    prim.attributes["POSITION"] = pAcc;
+    prim.attributes["NORMAL"] = nAcc;
+    prim.indices = iAcc;
+    prim.material = 0;
+    prim.mode = TINYGLTF_MODE_TRIANGLES;
+    tinygltf::Mesh mesh;
+    mesh.name = node.name;
+    mesh.primitives.push_back(prim);
+    gm.meshes.push_back(mesh);
+    tinygltf::Node n;
+    n.name = node.name;
+    n.mesh = static_cast<int>(gm.meshes.size()) - 1;
+    gm.nodes.push_back(n);
+    scene.nodes.push_back(static_cast<int>(gm.nodes.size()) - 1);
+  }
+  while (buffer.data.size() % 4) buffer.data.push_back(0);
+  if (!buffer.data.empty()) gm.buffers.push_back(buffer);
+  gm.scenes.push_back(scene);
+  tinygltf::TinyGLTF writer;
+  std::ostringstream os;
+  writer.WriteGltfSceneToStream(&gm, os, !binary, binary);
+  return os.str();
+}
+
+bool readGltf(const std::string& path, Mesh& out, std::string& error) {
+  tinygltf::TinyGLTF loader;
+  tinygltf::Model gm;
+  std::string warn;
+  bool binary = path.size() >= 4 && path.compare(path.size() - 4, 4, ".glb") == 0;
+  bool ok = binary ? loader.LoadBinaryFromFile(&gm, &error, &warn, path)
+                   : loader.LoadASCIIFromFile(&gm, &error, &warn, path);
+  if (!ok) {
+    if (error.empty()) error = "not a readable glTF file";
+    return false;
+  }
+  auto readAccessor = [&](int index, int wantComps, std::vector<double>& vals) {
+    if (index < 0 || index >= static_cast<int>(gm.accessors.size())) return false;
+    const tinygltf::Accessor& a = gm.accessors[index];
+    if (a.bufferView < 0 || a.bufferView >= static_cast<int>(gm.bufferViews.size())) return false;
+    const tinygltf::BufferView& v = gm.bufferViews[a.bufferView];
+    if (v.buffer < 0 || v.buffer >= static_cast<int>(gm.buffers.size())) return false;
+    const std::vector<unsigned char>& data = gm.buffers[v.buffer].data;
+    int comps = tinygltf::GetNumComponentsInType(a.type);
+    int size = tinygltf::GetComponentSizeInBytes(a.componentType);
+    if (comps != wantComps || size <= 0) return false;
+    size_t stride = v.byteStride ? v.byteStride : static_cast<size_t>(comps * size);
+    size_t base = v.byteOffset + a.byteOffset;
+    if (a.count && base + stride * (a.count - 1) + static_cast<size_t>(comps * size) > data.size()) return false;
+    vals.clear();
+    for (size_t i = 0; i < a.count; ++i)
+      for (int c = 0; c < comps; ++c) {
+        const unsigned char* p = data.data() + base + i * stride + static_cast<size_t>(c * size);
+        double x = 0;
+        switch (a.componentType) {
+          case TINYGLTF_COMPONENT_TYPE_FLOAT: { float f; std::memcpy(&f, p, 4); x = f; break; }
+          case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: { uint32_t u; std::memcpy(&u, p, 4); x = u; break; }
+          case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: { uint16_t u; std::memcpy(&u, p, 2); x = u; break; }
+          case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: x = *p; break;
+          default: return false;
+        }
+        vals.push_back(x);
+      }
+    return true;
+  };
+  out = Mesh{};
+  for (const tinygltf::Mesh& mesh : gm.meshes) {
+    for (const tinygltf::Primitive& prim : mesh.primitives) {
+      if (prim.mode != TINYGLTF_MODE_TRIANGLES && prim.mode != -1) continue;
+      auto it = prim.attributes.find("POSITION");
+      if (it == prim.attributes.end()) continue;
+      std::vector<double> p, idx;
+      if (!readAccessor(it->second, 3, p)) {
+        error = "mesh '" + mesh.name + "' has an unreadable POSITION accessor";
+        return false;
+      }
+      if (prim.indices >= 0) {
+        if (!readAccessor(prim.indices, 1, idx)) {
+          error = "mesh '" + mesh.name + "' has unreadable indices";
+          return false;
+        }
+      } else {
+        for (size_t i = 0; i < p.size() / 3; ++i) idx.push_back(double(i));
+      }
+      int32_t base = static_cast<int32_t>(out.positions.size());
+      for (size_t i = 0; i + 2 < p.size(); i += 3) out.positions.push_back(fromGltf(Vec3(p[i], p[i + 1], p[i + 2])));
+      PartId part = static_cast<PartId>(out.partNames.size());
+      out.partNames.push_back(mesh.name);
+      size_t nv = p.size() / 3;
+      for (size_t i = 0; i + 2 < idx.size(); i += 3) {
+        if (idx[i] >= nv || idx[i + 1] >= nv || idx[i + 2] >= nv) {
+          error = "mesh '" + mesh.name + "' has an index out of range";
+          return false;
+        }
+        out.faceSizes.push_back(3);
+        for (int k = 0; k < 3; ++k) out.faceVerts.push_back(base + static_cast<int32_t>(idx[i + k]));
+        out.facePart.push_back(part);
+      }
+    }
+  }
+  if (out.faceSizes.empty()) {
+    error = "the file holds no triangles";
+    return false;
+  }
+  return true;
+}
+
+}  // namespace pinna

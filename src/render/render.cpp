@@ -1,0 +1,168 @@
+// Offscreen rendering through OSMesa: the only file that sees OpenGL.
+#include "pinna/render.hpp"
+
+#include <GL/gl.h>
+#include <GL/osmesa.h>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#define STB_IMAGE_WRITE_IMPLEMENTATION
+#define STBI_WRITE_NO_STDIO
+#include <stb/stb_image_write.h>
+
+namespace pinna {
+
+bool viewFromName(const std::string& name, View& view) {
+  if (name == "lateral") view = View::Lateral;
+  else if (name == "medial") view = View::Medial;
+  else if (name == "front") view = View::Front;
+  else if (name == "top") view = View::Top;
+  else if (name == "three-quarter") view = View::ThreeQuarter;
+  else return false;
+  return true;
+}
+
+namespace {
+
+// Direction toward the viewer and screen up, in model axes (x forward, y
+// toward the left of the head, z up). Lateral looks at a right ear from
+// outside the head.
+void camera(View v, Vec3& toViewer, Vec3& up) {
+  up = Vec3(0, 0, 1);
+  switch (v) {
+    case View::Lateral: toViewer = Vec3(0, -1, 0); break;
+    case View::Medial: toViewer = Vec3(0, 1, 0); break;
+    case View::Front: toViewer = Vec3(1, 0, 0); break;
+    case View::Top: toViewer = Vec3(0, 0, 1), up = Vec3(1, 0, 0); break;
+    case View::ThreeQuarter: toViewer = glm::normalize(Vec3(0.55, -0.75, 0.35)); break;
+  }
+}
+
+void writeToString(void* ctx, void* data, int size) {
+  static_cast<std::string*>(ctx)->append(static_cast<const char*>(data), static_cast<size_t>(size));
+}
+
+}  // namespace
+
+bool renderPng(const Mesh& mesh, const RenderOptions& o, std::string& png, std::string& error) {
+  if (o.width < 16 || o.height < 16 || o.width > 4096 || o.height > 4096) {
+    error = "picture size must be from 16x16 to 4096x4096";
+    return false;
+  }
+  if (mesh.faceSizes.empty()) {
+    error = "nothing to render";
+    return false;
+  }
+  const int ss = 2;  // supersampling
+  const int W = o.width * ss, H = o.height * ss;
+  OSMesaContext ctx = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, nullptr);
+  if (!ctx) {
+    error = "cannot create an OSMesa context";
+    return false;
+  }
+  std::vector<unsigned char> buf(static_cast<size_t>(W) * H * 4);
+  if (!OSMesaMakeCurrent(ctx, buf.data(), GL_UNSIGNED_BYTE, W, H)) {
+    OSMesaDestroyContext(ctx);
+    error = "cannot make the OSMesa context current";
+    return false;
+  }
+  Vec3 toViewer(0, -1, 0), up(0, 0, 1);
+  camera(o.view, toViewer, up);
+  Vec3 d = -toViewer;
+  Vec3 right = glm::normalize(glm::cross(d, up));
+  Vec3 sup = glm::cross(right, d);
+
+  Mesh tri = triangulated(mesh);
+  std::vector<Vec3> normals = cornerNormals(tri, 50.0 * kPi / 180.0);
+  std::vector<float> vp, vn;
+  vp.reserve(tri.faceVerts.size() * 3);
+  vn.reserve(tri.faceVerts.size() * 3);
+  double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
+  for (size_t c = 0; c < tri.faceVerts.size(); ++c) {
+    const Vec3& p = tri.positions[tri.faceVerts[c]];
+    double v[3] = {glm::dot(p, right), glm::dot(p, sup), glm::dot(p, toViewer)};
+    for (int k = 0; k < 3; ++k) {
+      vp.push_back(static_cast<float>(v[k]));
+      lo[k] = std::min(lo[k], v[k]);
+      hi[k] = std::max(hi[k], v[k]);
+    }
+    const Vec3& n = normals[c];
+    vn.push_back(static_cast<float>(glm::dot(n, right)));
+    vn.push_back(static_cast<float>(glm::dot(n, sup)));
+    vn.push_back(static_cast<float>(glm::dot(n, toViewer)));
+  }
+  // Frame the model: 8% margin, square pixels.
+  double cx = 0.5 * (lo[0] + hi[0]), cy = 0.5 * (lo[1] + hi[1]);
+  double hw = 0.5 * (hi[0] - lo[0]) * 1.08, hh = 0.5 * (hi[1] - lo[1]) * 1.08;
+  double aspect = double(W) / H;
+  if (hw / hh > aspect) hh = hw / aspect;
+  else hw = hh * aspect;
+  double depth = std::max(hi[2] - lo[2], 1.0);
+
+  glViewport(0, 0, W, H);
+  glClearColor(0.97f, 0.97f, 0.97f, 1.0f);
+  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  glMatrixMode(GL_PROJECTION);
+  glLoadIdentity();
+  glOrtho(cx - hw, cx + hw, cy - hh, cy + hh, -(hi[2] + depth), -(lo[2] - depth));
+  glMatrixMode(GL_MODELVIEW);
+  glLoadIdentity();
+  glEnable(GL_DEPTH_TEST);
+  glEnable(GL_CULL_FACE);
+  glCullFace(GL_BACK);
+  glShadeModel(GL_SMOOTH);
+  glEnable(GL_NORMALIZE);
+  glEnable(GL_LIGHTING);
+  // Key light from the upper left front, a cooler fill from the right, warm ambient.
+  const GLfloat keyDir[] = {-0.45f, 0.55f, 0.70f, 0.0f}, keyCol[] = {0.80f, 0.76f, 0.72f, 1.0f};
+  const GLfloat keySpec[] = {0.12f, 0.11f, 0.10f, 1.0f};
+  const GLfloat fillDir[] = {0.70f, -0.25f, 0.55f, 0.0f}, fillCol[] = {0.30f, 0.31f, 0.34f, 1.0f};
+  const GLfloat black[] = {0, 0, 0, 1};
+  const GLfloat ambient[] = {0.30f, 0.25f, 0.23f, 1.0f};
+  glEnable(GL_LIGHT0);
+  glLightfv(GL_LIGHT0, GL_POSITION, keyDir);
+  glLightfv(GL_LIGHT0, GL_DIFFUSE, keyCol);
+  glLightfv(GL_LIGHT0, GL_SPECULAR, keySpec);
+  glEnable(GL_LIGHT1);
+  glLightfv(GL_LIGHT1, GL_POSITION, fillDir);
+  glLightfv(GL_LIGHT1, GL_DIFFUSE, fillCol);
+  glLightfv(GL_LIGHT1, GL_SPECULAR, black);
+  glLightModelfv(GL_LIGHT_MODEL_AMBIENT, ambient);
+  const GLfloat skin[] = {0.90f, 0.68f, 0.58f, 1.0f}, spec[] = {0.35f, 0.30f, 0.28f, 1.0f};
+  glMaterialfv(GL_FRONT, GL_AMBIENT_AND_DIFFUSE, skin);
+  glMaterialfv(GL_FRONT, GL_SPECULAR, spec);
+  glMaterialf(GL_FRONT, GL_SHININESS, 14.0f);
+  glEnableClientState(GL_VERTEX_ARRAY);
+  glEnableClientState(GL_NORMAL_ARRAY);
+  glVertexPointer(3, GL_FLOAT, 0, vp.data());
+  glNormalPointer(GL_FLOAT, 0, vn.data());
+  glDrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(vp.size() / 3));
+  glFinish();
+  bool glOk = glGetError() == GL_NO_ERROR;
+  OSMesaDestroyContext(ctx);
+  if (!glOk) {
+    error = "OpenGL reported an error while drawing";
+    return false;
+  }
+  // Box-filter down to the requested size and flip: GL's origin is bottom-left.
+  std::vector<unsigned char> img(static_cast<size_t>(o.width) * o.height * 3);
+  for (int y = 0; y < o.height; ++y)
+    for (int x = 0; x < o.width; ++x)
+      for (int c = 0; c < 3; ++c) {
+        int sum = 0;
+        for (int sy = 0; sy < ss; ++sy)
+          for (int sx = 0; sx < ss; ++sx)
+            sum += buf[(static_cast<size_t>(H - 1 - (y * ss + sy)) * W + static_cast<size_t>(x * ss + sx)) * 4 + c];
+        img[(static_cast<size_t>(y) * o.width + x) * 3 + c] = static_cast<unsigned char>(sum / (ss * ss));
+      }
+  png.clear();
+  if (!stbi_write_png_to_func(writeToString, &png, o.width, o.height, 3, img.data(), o.width * 3)) {
+    error = "PNG encoding failed";
+    return false;
+  }
+  return true;
+}
+
+}  // namespace pinna
