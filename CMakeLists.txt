@@ -20,6 +20,12 @@ endif()
 
 find_package(glm REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(CGAL 5.5 REQUIRED)       # CGAL::CGAL
+find_package(TinyGLTF REQUIRED)       # TinyGLTF::TinyGLTF, a shared library on Debian
+find_path(OSMESA_INCLUDE_DIR GL/osmesa.h REQUIRED)
+find_library(OSMESA_LIBRARY NAMES OSMesa REQUIRED)
+find_library(GL_LIBRARY NAMES GL REQUIRED)
+find_path(STB_INCLUDE_DIR stb/stb_image_write.h REQUIRED)
 
 add_library(pinna_warnings INTERFACE)
 target_compile_options(pinna_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow=local
@@ -38,8 +44,26 @@ target_link_libraries(pinna_grammar PUBLIC pinna_core PRIVATE pinna_warnings)
 add_library(pinna_eval STATIC src/eval/eval.cpp)
 target_link_libraries(pinna_eval PUBLIC pinna_grammar PRIVATE pinna_warnings)
 
+add_library(pinna_mesh STATIC src/mesh/mesh.cpp)
+target_link_libraries(pinna_mesh PUBLIC pinna_core PRIVATE pinna_warnings)
+
+# CGAL is compiled only here, behind include/pinna/kernel.hpp.
+add_library(pinna_kernel STATIC src/kernel/cgal_kernel.cpp)
+target_link_libraries(pinna_kernel PUBLIC pinna_core PRIVATE CGAL::CGAL pinna_warnings)
+
+add_library(pinna_sweep STATIC src/sweep/sweep.cpp)
+target_link_libraries(pinna_sweep PUBLIC pinna_mesh PRIVATE pinna_kernel pinna_warnings)
+
+add_library(pinna_export STATIC src/export/formats.cpp src/export/tinygltf_impl.cpp)
+target_link_libraries(pinna_export PUBLIC pinna_mesh PRIVATE TinyGLTF::TinyGLTF pinna_warnings)
+
+add_library(pinna_render STATIC src/render/render.cpp)
+target_include_directories(pinna_render PRIVATE ${OSMESA_INCLUDE_DIR} ${STB_INCLUDE_DIR})
+target_link_libraries(pinna_render PUBLIC pinna_mesh PRIVATE ${OSMESA_LIBRARY} ${GL_LIBRARY} pinna_warnings)
+
 add_executable(pinna src/cli/main.cpp)
-target_link_libraries(pinna PRIVATE pinna_eval CLI11::CLI11 pinna_warnings)
+target_link_libraries(pinna PRIVATE pinna_eval pinna_sweep pinna_export pinna_render CLI11::CLI11
+                      pinna_warnings)
 
 if(PINNA_BUILD_TESTS)
   enable_testing()

@@ -7,10 +7,13 @@ add_executable(pinna_tests
   unit/eval_test.cpp
   unit/bad_scripts_test.cpp
   unit/docs_test.cpp
-  unit/cli_test.cpp)
-target_link_libraries(pinna_tests PRIVATE pinna_eval GTest::gtest_main pinna_warnings)
+  unit/cli_test.cpp
+  unit/sweep_test.cpp
+  unit/export_test.cpp)
+target_link_libraries(pinna_tests PRIVATE pinna_eval pinna_sweep pinna_export GTest::gtest_main pinna_warnings)
 target_compile_definitions(pinna_tests PRIVATE
   PINNA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  PINNA_EXE="$<TARGET_FILE:pinna>")
+  PINNA_EXE="$<TARGET_FILE:pinna>"
+  PINNA_BUILD_DIR="${PROJECT_BINARY_DIR}")
 add_dependencies(pinna_tests pinna)
 gtest_discover_tests(pinna_tests DISCOVERY_TIMEOUT 60)

@@ -3,22 +3,33 @@
 // Exit status: 0 success (warnings allowed), 1 errors in the script,
 // 2 usage error, 3 internal error.
 #include <CLI/CLI.hpp>
+#include <chrono>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 #include <iostream>
 #include <new>
 
 #include "pinna/eval.hpp"
+#include "pinna/export.hpp"
+#include "pinna/render.hpp"
+#include "pinna/sweep.hpp"
 
 namespace {
 
 constexpr int kExitOk = 0, kExitScript = 1, kExitUsage = 2, kExitInternal = 3;
 
-struct CommonArgs {
-  std::string file;
+struct Args {
+  std::string file, out;
   std::vector<std::string> defines;
-  bool brief = false;
+  bool brief = false, strict = false, timings = false;
+  std::string view = "lateral", size = "800x800";
 };
+
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+}
 
 bool collectDefines(const std::vector<std::string>& raw, pinna::EvalOptions& opts) {
   for (const std::string& d : raw) {
@@ -32,25 +43,136 @@ bool collectDefines(const std::vector<std::string>& raw, pinna::EvalOptions& opt
   return true;
 }
 
-int runCheck(const CommonArgs& args) {
+void report(const pinna::Diagnostics& diags, const Args& a) {
+  std::cerr << (a.brief ? diags.formatBrief() : diags.format());
+}
+
+int failed(const pinna::Diagnostics& diags, const Args& a) {
+  report(diags, a);
+  std::cerr << a.file << ": " << diags.errorCount() << " error" << (diags.errorCount() == 1 ? "" : "s") << "\n";
+  return kExitScript;
+}
+
+int runCheck(const Args& a) {
   pinna::EvalOptions opts;
-  if (!collectDefines(args.defines, opts)) return kExitUsage;
+  if (!collectDefines(a.defines, opts)) return kExitUsage;
   pinna::Diagnostics diags;
-  pinna::Scene scene = pinna::evaluateFile(args.file, opts, diags);
-  std::cerr << (args.brief ? diags.formatBrief() : diags.format());
-  if (diags.hasErrors()) {
-    std::cerr << args.file << ": " << diags.errorCount() << " error"
-              << (diags.errorCount() == 1 ? "" : "s") << "\n";
-    return kExitScript;
-  }
+  pinna::Scene scene = pinna::evaluateFile(a.file, opts, diags);
+  if (diags.hasErrors()) return failed(diags, a);
+  report(diags, a);
   size_t sweeps = 0;
   for (const pinna::Solid& s : scene.solids) sweeps += s.kind == pinna::Solid::Kind::Sweep;
-  std::cout << args.file << ": ok: " << scene.params.size() << " params, " << scene.paths.size()
-            << " paths, " << scene.sections.size() << " sections, " << sweeps << " sweeps, "
-            << scene.parts.size() << " parts, " << scene.landmarks.size() << " landmarks, "
-            << scene.exports.size() << " exports";
+  std::cout << a.file << ": ok: " << scene.params.size() << " params, " << scene.paths.size() << " paths, "
+            << scene.sections.size() << " sections, " << sweeps << " sweeps, " << scene.parts.size()
+            << " parts, " << scene.landmarks.size() << " landmarks, " << scene.exports.size() << " exports";
   if (diags.warningCount()) std::cout << ", " << diags.warningCount() << " warnings";
   std::cout << "\n";
+  return kExitOk;
+}
+
+int runBuild(Args a) {
+  pinna::Format format;
+  if (!pinna::formatFromPath(a.out, format)) {
+    std::cerr << "pinna: error: cannot tell the format of '" << a.out
+              << "': use .glb, .gltf, .stl, .obj or .ply\n";
+    return kExitUsage;
+  }
+  pinna::EvalOptions probe;
+  if (!collectDefines(a.defines, probe)) return kExitUsage;
+  auto start = Clock::now();
+  pinna::Diagnostics diags;
+  pinna::ExportModel model;
+  double t[2] = {0, 0};
+  {
+    pinna::EvalOptions opts = probe;
+    auto t0 = Clock::now();
+    pinna::Scene scene = pinna::evaluateFile(a.file, opts, diags);
+    t[0] = msSince(t0);
+    if (diags.hasErrors()) return failed(diags, a);
+    pinna::SweepOptions sopts;
+    sopts.strict = a.strict;
+    auto t1 = Clock::now();
+    std::vector<pinna::PartMesh> parts = pinna::buildParts(scene, sopts, diags);
+    t[1] = msSince(t1);
+    if (diags.hasErrors()) return failed(diags, a);
+    std::map<std::string, int> seen;
+    for (pinna::PartMesh& p : parts) {
+      std::string name = p.name.empty() ? "part" : p.name;
+      int k = ++seen[name];
+      if (k > 1) name += "." + std::to_string(k);
+      model.nodes.push_back({name, std::move(p.mesh)});
+    }
+  }
+  if (model.nodes.empty()) {
+    std::cerr << a.file << ": error: the script makes no part to write\n";
+    return kExitScript;
+  }
+  auto t2 = Clock::now();
+  std::string bytes = pinna::encodeModel(model, format);
+  double tEncode = msSince(t2);
+  auto t3 = Clock::now();
+  std::string err;
+  if (!pinna::writeFileAtomic(a.out, bytes, err)) {
+    report(diags, a);
+    std::cerr << "pinna: error: cannot write '" << a.out << "': " << err << "\n";
+    return kExitScript;
+  }
+  double tWrite = msSince(t3);
+  report(diags, a);
+  size_t verts = 0, tris = 0;
+  for (const pinna::ExportNode& n : model.nodes) {
+    verts += n.mesh.positions.size();
+    for (int32_t s : n.mesh.faceSizes) tris += static_cast<size_t>(s - 2);
+  }
+  std::printf("wrote %s: %zu parts, %zu vertices, %zu triangles, %.0f ms\n", a.out.c_str(), model.nodes.size(),
+              verts, tris, msSince(start));
+  if (a.timings) {
+    std::printf("  evaluate %8.1f ms\n  sweep    %8.1f ms\n  encode   %8.1f ms\n  write    %8.1f ms\n", t[0],
+                t[1], tEncode, tWrite);
+  }
+  return kExitOk;
+}
+
+int runRender(const Args& a) {
+  pinna::RenderOptions ro;
+  if (!pinna::viewFromName(a.view, ro.view)) {
+    std::cerr << "pinna: error: unknown view '" << a.view << "': use lateral, medial, front, top or three-quarter\n";
+    return kExitUsage;
+  }
+  if (std::sscanf(a.size.c_str(), "%dx%d", &ro.width, &ro.height) != 2) {
+    std::cerr << "pinna: error: --size expects WIDTHxHEIGHT, got '" << a.size << "'\n";
+    return kExitUsage;
+  }
+  pinna::Mesh mesh;
+  std::string ext = std::filesystem::path(a.file).extension().string();
+  pinna::Diagnostics diags;
+  if (ext == ".glb" || ext == ".gltf") {
+    std::string err;
+    if (!pinna::readGltf(a.file, mesh, err)) {
+      std::cerr << a.file << ": error: " << err << "\n";
+      return kExitScript;
+    }
+  } else {
+    pinna::EvalOptions opts;
+    if (!collectDefines(a.defines, opts)) return kExitUsage;
+    pinna::Scene scene = pinna::evaluateFile(a.file, opts, diags);
+    if (diags.hasErrors()) return failed(diags, a);
+    pinna::SweepOptions sopts;
+    sopts.strict = a.strict;
+    for (pinna::PartMesh& p : pinna::buildParts(scene, sopts, diags)) mesh.append(p.mesh);
+    if (diags.hasErrors()) return failed(diags, a);
+    report(diags, a);
+  }
+  std::string png, err;
+  if (!pinna::renderPng(mesh, ro, png, err)) {
+    std::cerr << "pinna: error: cannot render: " << err << "\n";
+    return err.find("size") != std::string::npos ? kExitUsage : kExitInternal;
+  }
+  if (!pinna::writeFileAtomic(a.out, png, err)) {
+    std::cerr << "pinna: error: cannot write '" << a.out << "': " << err << "\n";
+    return kExitScript;
+  }
+  std::printf("wrote %s: %dx%d, %s view\n", a.out.c_str(), ro.width, ro.height, a.view.c_str());
   return kExitOk;
 }
 
@@ -62,13 +184,26 @@ int main(int argc, char** argv) {
     app.set_version_flag("--version", std::string("pinna ") + PINNA_VERSION);
     app.require_subcommand(1);
 
-    CommonArgs check;
+    Args check, build, render;
     CLI::App* cmdCheck = app.add_subcommand("check", "evaluate a script and report its problems");
     cmdCheck->add_option("file", check.file, "the .ear script")->required();
-    cmdCheck->add_option("-D", check.defines, "override a param: -D name=value")
-        ->allow_extra_args(false);
+    cmdCheck->add_option("-D", check.defines, "override a param: -D name=value")->allow_extra_args(false);
     cmdCheck->add_flag("--brief", check.brief,
                        "one line per diagnostic, LINE:COL: severity: message, without file name or source");
+
+    CLI::App* cmdBuild = app.add_subcommand("build", "build a script into a .glb, .gltf, .stl, .obj or .ply file");
+    cmdBuild->add_option("file", build.file, "the .ear script")->required();
+    cmdBuild->add_option("-o,--output", build.out, "output file; its extension picks the format")->required();
+    cmdBuild->add_option("-D", build.defines, "override a param: -D name=value")->allow_extra_args(false);
+    cmdBuild->add_flag("--strict", build.strict, "treat crimping as an error");
+    cmdBuild->add_flag("--timings", build.timings, "print the time of each stage");
+
+    CLI::App* cmdRender = app.add_subcommand("render", "render a preview picture of a script or a .glb/.gltf");
+    cmdRender->add_option("file", render.file, "the .ear script or glTF file")->required();
+    cmdRender->add_option("-o,--output", render.out, "output .png")->required();
+    cmdRender->add_option("--view", render.view, "lateral, medial, front, top or three-quarter");
+    cmdRender->add_option("--size", render.size, "picture size WIDTHxHEIGHT (default 800x800)");
+    cmdRender->add_option("-D", render.defines, "override a param: -D name=value")->allow_extra_args(false);
 
     try {
       app.parse(argc, argv);
@@ -81,6 +216,8 @@ int main(int argc, char** argv) {
       return kExitUsage;
     }
     if (*cmdCheck) return runCheck(check);
+    if (*cmdBuild) return runBuild(build);
+    if (*cmdRender) return runRender(render);
     return kExitUsage;
   } catch (const std::bad_alloc&) {
     std::fprintf(stderr, "pinna: internal error: out of memory\n");

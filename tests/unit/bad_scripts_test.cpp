@@ -33,7 +33,7 @@ TEST_P(BadScript, GivesItsDiagnostic) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Corpus, BadScript, ::testing::ValuesIn(corpus()),
-                         [](const auto& info) { return info.param; });
+                         [](const auto& param) { return param.param; });
 
 TEST(BadScripts, CorpusIsLargeEnough) { EXPECT_GE(corpus().size(), 30u); }
 

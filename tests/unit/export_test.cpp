@@ -1,0 +1,167 @@
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+
+#include "pinna/export.hpp"
+#include "pinna/sweep.hpp"
+#include "test_util.hpp"
+
+namespace pinna {
+namespace {
+
+namespace fs = std::filesystem;
+
+int shell(const std::string& cmd, std::string* out = nullptr) {
+  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
+  if (!p) return -1;
+  char buf[4096];
+  size_t n;
+  std::string all;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) all.append(buf, n);
+  if (out) *out = all;
+  int st = pclose(p);
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+fs::path tempDir() {
+  fs::path d = fs::path(PINNA_BUILD_DIR) / "test-out";
+  fs::create_directories(d);
+  return d;
+}
+
+ExportModel defaultEar() {
+  Diagnostics d;
+  EvalOptions opts;
+  Scene s = evaluateFile(std::string(PINNA_SOURCE_DIR) + "/models/ear.ear", opts, d);
+  EXPECT_FALSE(d.hasErrors()) << d.formatBrief();
+  ExportModel m;
+  for (PartMesh& p : buildParts(s, SweepOptions{}, d)) m.nodes.push_back({p.name, std::move(p.mesh)});
+  return m;
+}
+
+TEST(Export, FormatsFromExtensions) {
+  Format f;
+  EXPECT_TRUE(formatFromPath("a/b.GLB", f));
+  EXPECT_EQ(f, Format::Glb);
+  EXPECT_TRUE(formatFromPath("x.ply", f));
+  EXPECT_EQ(f, Format::Ply);
+  EXPECT_FALSE(formatFromPath("x.fbx", f));
+  EXPECT_FALSE(formatFromPath("noext", f));
+}
+
+TEST(Export, GltfAxesAreMetresAndYUp) {
+  Vec3 g = toGltf(Vec3(10, -20, 30));  // forward 10, out of the right ear 20, up 30 mm
+  EXPECT_NEAR(g.x, 0.010, 1e-15);
+  EXPECT_NEAR(g.y, 0.030, 1e-15);
+  EXPECT_NEAR(g.z, 0.020, 1e-15);
+  EXPECT_NEAR(glm::length(fromGltf(g) - Vec3(10, -20, 30)), 0, 1e-12);
+}
+
+TEST(Export, SameInputSameBytes) {
+  ExportModel a = defaultEar(), b = defaultEar();
+  for (Format f : {Format::Glb, Format::Gltf, Format::Stl, Format::Obj, Format::Ply})
+    EXPECT_EQ(encodeModel(a, f), encodeModel(b, f)) << static_cast<int>(f);
+}
+
+TEST(Export, GlbRoundTripsAndStlCountsTriangles) {
+  ExportModel m = defaultEar();
+  fs::path dir = tempDir();
+  std::string err;
+  ASSERT_TRUE(writeFileAtomic((dir / "rt.glb").string(), encodeModel(m, Format::Glb), err)) << err;
+  Mesh back;
+  ASSERT_TRUE(readGltf((dir / "rt.glb").string(), back, err)) << err;
+  size_t tris = 0;
+  for (const ExportNode& n : m.nodes) tris += triangulated(n.mesh).faceSizes.size();
+  EXPECT_EQ(back.faceSizes.size(), tris);
+  EXPECT_EQ(back.partNames.size(), m.nodes.size());
+  std::string stl = encodeModel(m, Format::Stl);
+  ASSERT_EQ(stl.size(), 84 + 50 * tris);
+  uint32_t count;
+  std::memcpy(&count, stl.data() + 80, 4);
+  EXPECT_EQ(count, tris);
+  std::string ply = encodeModel(m, Format::Ply);
+  EXPECT_EQ(ply.rfind("ply\nformat binary_little_endian 1.0\n", 0), 0u);
+  std::string obj = encodeModel(m, Format::Obj);
+  EXPECT_NE(obj.find("o helix\n"), std::string::npos);
+}
+
+TEST(Export, ValidatorReportsNoErrorsOrWarnings) {
+  fs::path tools = fs::path(PINNA_BUILD_DIR) / "tools/node_modules/gltf-validator";
+  ASSERT_TRUE(fs::exists(tools)) << "the glTF validator is not installed; scripts/deps installs it";
+  ExportModel m = defaultEar();
+  fs::path dir = tempDir();
+  std::string err;
+  ASSERT_TRUE(writeFileAtomic((dir / "v.glb").string(), encodeModel(m, Format::Glb), err));
+  ASSERT_TRUE(writeFileAtomic((dir / "v.gltf").string(), encodeModel(m, Format::Gltf), err));
+  std::string out;
+  int st = shell("NODE_PATH=" + (fs::path(PINNA_BUILD_DIR) / "tools/node_modules").string() + " node " +
+                     PINNA_SOURCE_DIR + "/tests/tools/validate_gltf.js " + (dir / "v.glb").string() + " " +
+                     (dir / "v.gltf").string(),
+                 &out);
+  EXPECT_EQ(st, 0) << out;
+  EXPECT_NE(out.find("v.glb errors=0 warnings=0"), std::string::npos) << out;
+  EXPECT_NE(out.find("v.gltf errors=0 warnings=0"), std::string::npos) << out;
+}
+
+TEST(Export, AtomicWriteLeavesNoTemporaryAndKeepsOldFileOnFailure) {
+  fs::path dir = tempDir() / "atomic";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::string err;
+  ASSERT_TRUE(writeFileAtomic((dir / "a.bin").string(), "first", err));
+  ASSERT_TRUE(writeFileAtomic((dir / "a.bin").string(), "second", err));
+  EXPECT_EQ(test::readText((dir / "a.bin").string()), "second");
+  EXPECT_FALSE(writeFileAtomic((dir / "missing/a.bin").string(), "x", err));
+  EXPECT_NE(err.find("does not exist"), std::string::npos);
+  size_t files = 0;
+  for (const auto& e : fs::directory_iterator(dir)) ++files, (void)e;
+  EXPECT_EQ(files, 1u);
+}
+
+TEST(Export, BuildCommandWritesAtomicallyAndDeterministically) {
+  fs::path dir = tempDir() / "cli";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::string exe = PINNA_EXE, src = PINNA_SOURCE_DIR;
+  std::string out;
+  ASSERT_EQ(shell(exe + " build " + src + "/models/ear.ear -o " + (dir / "a.glb").string(), &out), 0) << out;
+  EXPECT_NE(out.find("wrote "), std::string::npos);
+  EXPECT_NE(out.find(" parts, "), std::string::npos);
+  ASSERT_EQ(shell(exe + " build " + src + "/models/ear.ear -o " + (dir / "b.glb").string()), 0);
+  EXPECT_EQ(test::readText((dir / "a.glb").string()), test::readText((dir / "b.glb").string()));
+  for (const char* ext : {"stl", "obj", "ply", "gltf"})
+    EXPECT_EQ(shell(exe + " build " + src + "/models/ear.ear -o " + (dir / "c.").string() + ext), 0) << ext;
+  // A failing build leaves an existing output untouched and writes no new one.
+  std::string before = test::readText((dir / "a.glb").string());
+  EXPECT_EQ(shell(exe + " build " + src + "/tests/bad/unit_mismatch.ear -o " + (dir / "a.glb").string()), 1);
+  EXPECT_EQ(test::readText((dir / "a.glb").string()), before);
+  EXPECT_EQ(shell(exe + " build " + src + "/tests/bad/unit_mismatch.ear -o " + (dir / "new.glb").string()), 1);
+  EXPECT_FALSE(fs::exists(dir / "new.glb"));
+  EXPECT_EQ(shell(exe + " build " + src + "/models/ear.ear -o " + (dir / "x.fbx").string()), 2);
+  std::string timings;
+  ASSERT_EQ(shell(exe + " build --timings " + src + "/models/ear.ear -o " + (dir / "t.glb").string(), &timings), 0);
+  EXPECT_NE(timings.find("  sweep "), std::string::npos) << timings;
+}
+
+TEST(Export, RenderWritesAPicture) {
+  fs::path dir = tempDir() / "render";
+  fs::create_directories(dir);
+  std::string exe = PINNA_EXE, src = PINNA_SOURCE_DIR, out;
+  ASSERT_EQ(shell(exe + " render " + src + "/models/ear.ear -o " + (dir / "e.png").string() + " --size 200x150 --view three-quarter", &out), 0) << out;
+  std::string png = test::readText((dir / "e.png").string());
+  ASSERT_GT(png.size(), 24u);
+  EXPECT_EQ(png.substr(1, 3), "PNG");
+  // Width and height, big-endian, in the IHDR chunk.
+  auto be32 = [&](size_t at) {
+    return (uint32_t(uint8_t(png[at])) << 24) | (uint32_t(uint8_t(png[at + 1])) << 16) |
+           (uint32_t(uint8_t(png[at + 2])) << 8) | uint32_t(uint8_t(png[at + 3]));
+  };
+  EXPECT_EQ(be32(16), 200u);
+  EXPECT_EQ(be32(20), 150u);
+  EXPECT_EQ(shell(exe + " render " + src + "/models/ear.ear -o " + (dir / "e.png").string() + " --view sideways"), 2);
+}
+
+}  // namespace
+}  // namespace pinna
