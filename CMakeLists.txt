@@ -49,7 +49,7 @@ target_link_libraries(pinna_mesh PUBLIC pinna_core PRIVATE pinna_warnings)
 
 # CGAL is compiled only here, behind include/pinna/kernel.hpp.
 add_library(pinna_kernel STATIC src/kernel/cgal_kernel.cpp)
-target_link_libraries(pinna_kernel PUBLIC pinna_core PRIVATE CGAL::CGAL pinna_warnings)
+target_link_libraries(pinna_kernel PUBLIC pinna_mesh PRIVATE CGAL::CGAL pinna_warnings)
 
 add_library(pinna_sweep STATIC src/sweep/sweep.cpp)
 target_link_libraries(pinna_sweep PUBLIC pinna_mesh PRIVATE pinna_kernel pinna_warnings)

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "pinna/math.hpp"
+#include "pinna/mesh.hpp"
 
 namespace pinna {
 
@@ -16,5 +17,10 @@ namespace pinna {
 /// Triangles index into `polygon` and run counterclockwise. Returns false if
 /// the polygon crosses itself or repeats a point.
 bool triangulatePolygon(const std::vector<Vec2>& polygon, std::vector<std::array<int, 3>>& triangles);
+
+/// Whether any two faces of `mesh` (triangulated) intersect other than at
+/// shared vertices and edges. Uses CGAL's Polygon Mesh Processing with exact
+/// predicates; cost O(n log n) in the number of triangles.
+bool selfIntersects(const Mesh& mesh);
 
 }  // namespace pinna

@@ -3,6 +3,9 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Triangulation_face_base_with_info_2.h>
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
+#include <CGAL/Polygon_mesh_processing/polygon_soup_to_polygon_mesh.h>
+#include <CGAL/Polygon_mesh_processing/self_intersections.h>
+#include <CGAL/Surface_mesh.h>
 
 #include <list>
 
@@ -73,6 +76,21 @@ bool triangulatePolygon(const std::vector<Vec2>& polygon, std::vector<std::array
     triangles.push_back({f->vertex(0)->info(), f->vertex(1)->info(), f->vertex(2)->info()});
   }
   return static_cast<int>(triangles.size()) == n - 2;
+}
+
+bool selfIntersects(const Mesh& mesh) {
+  Mesh tri = triangulated(mesh);
+  std::vector<K::Point_3> points;
+  points.reserve(tri.positions.size());
+  for (const Vec3& p : tri.positions) points.emplace_back(p.x, p.y, p.z);
+  std::vector<std::array<std::size_t, 3>> faces;
+  faces.reserve(tri.faceSizes.size());
+  for (size_t f = 0; f < tri.faceSizes.size(); ++f)
+    faces.push_back({static_cast<std::size_t>(tri.faceVerts[3 * f]), static_cast<std::size_t>(tri.faceVerts[3 * f + 1]),
+                     static_cast<std::size_t>(tri.faceVerts[3 * f + 2])});
+  CGAL::Surface_mesh<K::Point_3> sm;
+  CGAL::Polygon_mesh_processing::polygon_soup_to_polygon_mesh(points, faces, sm);
+  return CGAL::Polygon_mesh_processing::does_self_intersect(sm);
 }
 
 }  // namespace pinna

@@ -1,6 +1,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "pinna/kernel.hpp"
 #include "pinna/sweep.hpp"
 #include "test_util.hpp"
 
@@ -275,6 +276,7 @@ TEST(Sweep, TorusVolumeWithinHalfAPercent) {
   EXPECT_EQ(d.warningCount(), 0u) << d.formatBrief();
   MeshStats st = meshStats(pm.mesh);
   EXPECT_TRUE(st.closed());
+  EXPECT_TRUE(st.manifold());
   double want = 2 * kPi * kPi * R * r * r;
   EXPECT_NEAR(st.volume, want, 0.005 * want);
 }
@@ -300,6 +302,7 @@ part tight = sweep bend {
   Diagnostics d;
   ASSERT_TRUE(sweepSolid(s, 0, SweepOptions{}, d, pm));
   EXPECT_TRUE(pm.crimped);
+  EXPECT_TRUE(selfIntersects(pm.mesh));  // what the warning is about
   ASSERT_EQ(d.warningCount(), 1u) << d.formatBrief();
   EXPECT_NE(d.all()[0].message.find("part 'tight' crimps near this key"), std::string::npos) << d.formatBrief();
   EXPECT_EQ(d.all()[0].range.begin.line, 12u);
@@ -341,6 +344,7 @@ part k = sweep p {
   EXPECT_TRUE(st.closed());
   EXPECT_TRUE(st.manifold());
   EXPECT_EQ(st.degenerateFaces, 0u);
+  EXPECT_FALSE(selfIntersects(pm.mesh));
   // The hook's area times the height: caps that crossed themselves would change it.
   double area = 0;
   std::vector<std::vector<Vec2>> ring;
@@ -372,6 +376,7 @@ TEST(Sweep, EveryPartOfEveryModelIsClosedAndManifold) {
       EXPECT_EQ(st.components, 1u) << pm.name;
       EXPECT_GT(st.volume, 0) << pm.name << " is inside out";
       EXPECT_FALSE(pm.crimped) << pm.name;
+      EXPECT_FALSE(selfIntersects(pm.mesh)) << e.path() << " " << pm.name;
       ++checked;
     }
   }
