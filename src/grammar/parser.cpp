@@ -278,36 +278,54 @@ class Parser {
     return true;
   }
 
+  // "{" { item } "}": one item per statement, recovering at the next line that
+  // starts one of `keywords`; a statement keyword at a line start ends an
+  // unclosed body so the error names its '{'.
+  template <typename Item>
+  void parseBody(const std::set<std::string>& keywords, const char* closeHint, Item item) {
+    SourceRange open = cur().range;
+    if (!expect(TK::LBrace, "'{'")) return;
+    while (!at(TK::RBrace) && !at(TK::End) && !diags_.full()) {
+      panic_ = false;
+      size_t before = i_;
+      if (cur().lineStart && at(TK::Ident) && topKeywords().count(cur().text) && !keywords.count(cur().text))
+        break;
+      item();
+      if (panic_ || i_ == before) {
+        if (i_ == before) advance();
+        syncBody(keywords);
+      }
+    }
+    panic_ = false;
+    if (!at(TK::RBrace)) {
+      diags_.error(open, "this '{' is never closed", closeHint);
+      panic_ = true;
+    } else {
+      advance();
+    }
+  }
+
+  // At an item of a body: true if the current word is one of `keywords`, else
+  // reports `expected` with a did-you-mean or the list of `what` the body holds.
+  bool expectItem(const std::set<std::string>& keywords, const std::string& expected, const char* holds) {
+    if (at(TK::Ident) && keywords.count(cur().text)) return true;
+    std::string hint = holds;
+    if (at(TK::Ident)) {
+      std::string near = closestName(cur().text, {keywords.begin(), keywords.end()});
+      if (!near.empty()) hint = "did you mean '" + near + "'?";
+    }
+    error(cur().range, "expected " + expected + ", found " + describe(cur()), hint);
+    return false;
+  }
+
   // curve_body = "{" { curve_cmd } "}" ;
   ExprPtr parseCurveLiteral(bool section, const SourceRange& startRange) {
     auto e = std::make_unique<Expr>();
     e->kind = Expr::Kind::Curve;
     e->curve = std::make_unique<CurveBody>();
     e->curve->isSection = section;
-    SourceRange open = cur().range;
-    if (!expect(TK::LBrace, "'{'")) return e;
-    while (!at(TK::RBrace) && !at(TK::End) && !diags_.full()) {
-      bool wasPanic = panic_;
-      panic_ = false;
-      size_t before = i_;
-      if (cur().lineStart && at(TK::Ident) && topKeywords().count(cur().text) &&
-          !curveKeywords().count(cur().text)) {
-        break;  // a missing '}' : let the statement end here
-      }
-      parseCurveCmd(*e->curve);
-      if (panic_ || i_ == before) {
-        if (i_ == before) advance();
-        syncBody(curveKeywords());
-      }
-      panic_ = panic_ || wasPanic;
-      panic_ = false;
-    }
-    if (!at(TK::RBrace)) {
-      diags_.error(open, "this '{' is never closed", "add '}' at the end of the body");
-      panic_ = true;
-    } else {
-      advance();
-    }
+    CurveBody& body = *e->curve;
+    parseBody(curveKeywords(), "add '}' at the end of the body", [&] { parseCurveCmd(body); });
     e->range = join(startRange, prevRange());
     e->curve->range = e->range;
     return e;
@@ -316,16 +334,9 @@ class Parser {
   // curve_cmd = "start" expr | "curve" expr "," expr "," expr | "smooth" expr "," expr
   //           | "line" expr | "anchor" IDENT | transform ;
   void parseCurveCmd(CurveBody& body) {
-    if (!at(TK::Ident) || !curveKeywords().count(cur().text)) {
-      std::string hint = "a body holds start, curve, smooth, line, anchor, translate, rotate, "
-                         "scale and mirror";
-      if (at(TK::Ident)) {
-        std::string near = closestName(cur().text, {curveKeywords().begin(), curveKeywords().end()});
-        if (!near.empty()) hint = "did you mean '" + near + "'?";
-      }
-      error(cur().range, "expected a curve command, found " + describe(cur()), hint);
+    if (!expectItem(curveKeywords(), "a curve command",
+                    "a body holds start, curve, smooth, line, anchor, translate, rotate, scale and mirror"))
       return;
-    }
     CurveCmd c;
     std::string w = cur().text;
     SourceRange start = cur().range;
@@ -366,25 +377,12 @@ class Parser {
     e->sweep = std::make_unique<SweepBody>();
     e->sweep->path = parseExpr();
     if (panic_) return e;
-    SourceRange open = cur().range;
-    if (!expect(TK::LBrace, "'{' to open the sweep body")) return e;
-    while (!at(TK::RBrace) && !at(TK::End) && !diags_.full()) {
-      panic_ = false;
-      size_t before = i_;
-      if (cur().lineStart && at(TK::Ident) && topKeywords().count(cur().text)) break;
-      parseSweepItem(*e->sweep);
-      if (panic_ || i_ == before) {
-        if (i_ == before) advance();
-        syncBody(sweepKeywords());
-      }
-      panic_ = false;
+    if (!at(TK::LBrace)) {
+      error(cur().range, "expected '{' to open the sweep body, found " + describe(cur()));
+      return e;
     }
-    if (!at(TK::RBrace)) {
-      diags_.error(open, "this '{' is never closed", "add '}' at the end of the sweep body");
-      panic_ = true;
-    } else {
-      advance();
-    }
+    SweepBody& body = *e->sweep;
+    parseBody(sweepKeywords(), "add '}' at the end of the sweep body", [&] { parseSweepItem(body); });
     e->range = join(kwRange, prevRange());
     return e;
   }
@@ -392,15 +390,9 @@ class Parser {
   // sweep_item = key | "samples" expr | "between" expr | "interpolate" IDENT
   //            | "frame" IDENT | "up" expr | "cap" [ "start" | "end" ] IDENT ;
   void parseSweepItem(SweepBody& body) {
-    if (!at(TK::Ident) || !sweepKeywords().count(cur().text)) {
-      std::string hint = "a sweep holds key, samples, between, interpolate, frame, up and cap";
-      if (at(TK::Ident)) {
-        std::string near = closestName(cur().text, {sweepKeywords().begin(), sweepKeywords().end()});
-        if (!near.empty()) hint = "did you mean '" + near + "'?";
-      }
-      error(cur().range, "expected a sweep setting or key, found " + describe(cur()), hint);
+    if (!expectItem(sweepKeywords(), "a sweep setting or key",
+                    "a sweep holds key, samples, between, interpolate, frame, up and cap"))
       return;
-    }
     SweepItem it;
     std::string w = cur().text;
     SourceRange start = cur().range;
