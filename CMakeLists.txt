@@ -21,7 +21,16 @@ endif()
 find_package(glm REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(CGAL 5.5 REQUIRED)       # CGAL::CGAL
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+include(CGAL_Eigen3_support)          # CGAL::Eigen3_support, needed by PMP::fair
 find_package(TinyGLTF REQUIRED)       # TinyGLTF::TinyGLTF, a shared library on Debian
+# OpenSubdiv: Debian's CMake package names a libosdCPU.a it does not ship,
+# so make an imported target from the shared library.
+find_path(OSD_INCLUDE_DIR opensubdiv/far/topologyRefiner.h REQUIRED)
+find_library(OSD_CPU_LIBRARY NAMES osdCPU REQUIRED)
+add_library(osd_cpu SHARED IMPORTED)
+set_target_properties(osd_cpu PROPERTIES IMPORTED_LOCATION "${OSD_CPU_LIBRARY}"
+                                         INTERFACE_INCLUDE_DIRECTORIES "${OSD_INCLUDE_DIR}")
 find_path(OSMESA_INCLUDE_DIR GL/osmesa.h REQUIRED)
 find_library(OSMESA_LIBRARY NAMES OSMesa REQUIRED)
 find_library(GL_LIBRARY NAMES GL REQUIRED)
@@ -47,12 +56,15 @@ target_link_libraries(pinna_eval PUBLIC pinna_grammar PRIVATE pinna_warnings)
 add_library(pinna_mesh STATIC src/mesh/mesh.cpp)
 target_link_libraries(pinna_mesh PUBLIC pinna_core PRIVATE pinna_warnings)
 
-# CGAL is compiled only here, behind include/pinna/kernel.hpp.
-add_library(pinna_kernel STATIC src/kernel/cgal_kernel.cpp)
-target_link_libraries(pinna_kernel PUBLIC pinna_mesh PRIVATE CGAL::CGAL pinna_warnings)
+# CGAL is compiled only here, in two translation units, behind include/pinna/kernel.hpp.
+add_library(pinna_kernel STATIC src/kernel/cgal_kernel.cpp src/kernel/cgal_blend.cpp)
+target_link_libraries(pinna_kernel PUBLIC pinna_mesh PRIVATE CGAL::CGAL CGAL::Eigen3_support pinna_warnings)
 
 add_library(pinna_sweep STATIC src/sweep/sweep.cpp)
 target_link_libraries(pinna_sweep PUBLIC pinna_mesh PRIVATE pinna_kernel pinna_warnings)
+
+add_library(pinna_smooth STATIC src/smooth/smooth.cpp)
+target_link_libraries(pinna_smooth PUBLIC pinna_mesh PRIVATE osd_cpu pinna_warnings)
 
 add_library(pinna_export STATIC src/export/formats.cpp src/export/tinygltf_impl.cpp)
 target_link_libraries(pinna_export PUBLIC pinna_mesh PRIVATE TinyGLTF::TinyGLTF pinna_warnings)
@@ -61,9 +73,12 @@ add_library(pinna_render STATIC src/render/render.cpp)
 target_include_directories(pinna_render PRIVATE ${OSMESA_INCLUDE_DIR} ${STB_INCLUDE_DIR})
 target_link_libraries(pinna_render PUBLIC pinna_mesh PRIVATE ${OSMESA_LIBRARY} ${GL_LIBRARY} pinna_warnings)
 
-add_executable(pinna src/cli/main.cpp)
-target_link_libraries(pinna PRIVATE pinna_eval pinna_sweep pinna_export pinna_render CLI11::CLI11
+add_library(pinna_build STATIC src/build/build.cpp)
+target_link_libraries(pinna_build PUBLIC pinna_eval pinna_sweep pinna_export PRIVATE pinna_kernel pinna_smooth
                       pinna_warnings)
+
+add_executable(pinna src/cli/main.cpp)
+target_link_libraries(pinna PRIVATE pinna_build pinna_render CLI11::CLI11 pinna_warnings)
 
 if(PINNA_BUILD_TESTS)
   enable_testing()

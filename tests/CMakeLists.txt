@@ -10,7 +10,7 @@ add_executable(pinna_tests
   unit/cli_test.cpp
   unit/sweep_test.cpp
   unit/export_test.cpp)
-target_link_libraries(pinna_tests PRIVATE pinna_eval pinna_sweep pinna_kernel pinna_export GTest::gtest_main pinna_warnings)
+target_link_libraries(pinna_tests PRIVATE pinna_build pinna_kernel pinna_smooth GTest::gtest_main pinna_warnings)
 target_compile_definitions(pinna_tests PRIVATE
   PINNA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PINNA_EXE="$<TARGET_FILE:pinna>"

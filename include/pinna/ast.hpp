@@ -45,6 +45,7 @@ struct SweepItem {
   ExprPtr scale, twist, offset;  // key modifiers (may be null)
   std::string word;              // interpolate / frame / cap method
   SourceRange wordRange;
+  ExprPtr capRadius;             // `cap round R`: the rim radius (may be null)
   CapEnd capEnd = CapEnd::Both;
 };
 

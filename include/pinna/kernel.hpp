@@ -5,6 +5,7 @@
 #pragma once
 
 #include <array>
+#include <string>
 #include <vector>
 
 #include "pinna/math.hpp"
@@ -22,5 +23,33 @@ bool triangulatePolygon(const std::vector<Vec2>& polygon, std::vector<std::array
 /// shared vertices and edges. Uses CGAL's Polygon Mesh Processing with exact
 /// predicates; cost O(n log n) in the number of triangles.
 bool selfIntersects(const Mesh& mesh);
+
+/// What is wrong with a mesh as an input to a boolean, if anything.
+enum class SolidProblem { None, Empty, Open, NonManifold, SelfIntersecting, NoVolume };
+SolidProblem checkSolid(const Mesh& mesh);
+const char* describe(SolidProblem p);
+
+/// A piece of the curve where two solids were joined (mm).
+using SeamSegment = std::array<Vec3, 2>;
+
+/// The union of two closed solids by corefinement (exact predicates,
+/// inexact constructions). The result is triangles; each face keeps its part
+/// (partNames of both inputs are concatenated) and the intersection curve is
+/// appended to `seam`. False (with `error`) when CGAL cannot build a manifold
+/// result.
+bool unionSolids(const Mesh& a, const Mesh& b, Mesh& out, std::vector<SeamSegment>& seam, std::string& error);
+
+struct BlendOptions {
+  double radius = 1;   // mm: the band on each side of the seam that is rounded
+  bool fair = true;    // false: remesh the band only (preview quality)
+};
+enum class BlendStatus { Ok, NoSeam, TooWide, Failed };
+
+/// Rounds the creases along `seam`: the faces within `radius` of it are
+/// remeshed to an edge length of radius / 4 (at least 0.1 mm), then the
+/// vertices within the band are faired with tangential continuity (CGAL PMP
+/// `fair`, continuity 1) while everything outside stays where it was.
+BlendStatus blendSeam(Mesh& mesh, const std::vector<SeamSegment>& seam, const BlendOptions& opts,
+                      std::string& error);
 
 }  // namespace pinna

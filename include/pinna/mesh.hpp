@@ -23,6 +23,9 @@ struct Mesh {
   std::vector<int32_t> faceVerts;
   std::vector<PartId> facePart;
   std::vector<std::string> partNames;
+  /// Optional unit normals, one per position (the limit normals after
+  /// smoothing). Empty: normals come from the faces.
+  std::vector<Vec3> normals;
 
   size_t faceCount() const { return faceSizes.size(); }
   /// Appends `other`, offsetting its indices and part ids.
@@ -39,8 +42,8 @@ Mesh transformed(const Mesh& m, const Mat4& t);
 
 /// Per-corner normals for display: a corner averages the area-weighted
 /// normals of the faces around its vertex that lie within `creaseAngle`
-/// radians of its own face, so flat caps keep a sharp rim. Returns one
-/// normal per entry of faceVerts.
+/// radians of its own face, so flat caps keep a sharp rim; a mesh that carries
+/// its own normals uses them. Returns one normal per entry of faceVerts.
 std::vector<Vec3> cornerNormals(const Mesh& m, double creaseAngle);
 
 /// Topology and size figures of a mesh, computed independently of how it was made.
@@ -60,5 +63,14 @@ struct MeshStats {
 };
 
 MeshStats meshStats(const Mesh& m);
+
+/// The distribution of dihedral angles (between the normals of the two faces
+/// of each interior edge; 0 = flat), in degrees. Faces are triangulated
+/// first, so a quad's own fold counts too.
+struct DihedralStats {
+  size_t edges = 0;
+  double mean = 0, p99 = 0, p999 = 0, max = 0;
+};
+DihedralStats dihedralStats(const Mesh& m);
 
 }  // namespace pinna

@@ -63,6 +63,8 @@ struct SweepSettings {
   Vec3 up{0, 0, 1};   // start frame's binormal hint where the path starts straight
   CapStyle capStart = CapStyle::Round;
   CapStyle capEnd = CapStyle::Round;
+  double capStartRadius = 0;  // `cap round R` (mm): a rim of radius R, then flat; 0 = a dome
+  double capEndRadius = 0;
 };
 
 /// Limits on sweep settings (documented in grammar/README.md).

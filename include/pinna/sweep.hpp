@@ -88,10 +88,8 @@ struct PartMesh {
 bool sweepSolid(const Scene& scene, int index, const SweepOptions& opts, Diagnostics& diags,
                 PartMesh& out);
 
-/// The part meshes of everything a build writes: the exports, or every named
-/// part when there are none. Sweeps are swept, transforms move their meshes;
-/// a join passes its inputs through as separate parts and says so in a note,
-/// until the join stage evaluates joins.
-std::vector<PartMesh> buildParts(const Scene& scene, const SweepOptions& opts, Diagnostics& diags);
+/// Every sweep of the scene as its own closed mesh, in the order of
+/// Scene::solids (for checking parts one by one; the build joins them).
+std::vector<PartMesh> sweepAll(const Scene& scene, const SweepOptions& opts, Diagnostics& diags);
 
 }  // namespace pinna

@@ -10,10 +10,10 @@
 #include <iostream>
 #include <new>
 
+#include "pinna/build.hpp"
 #include "pinna/eval.hpp"
 #include "pinna/export.hpp"
 #include "pinna/render.hpp"
-#include "pinna/sweep.hpp"
 
 namespace {
 
@@ -22,7 +22,8 @@ constexpr int kExitOk = 0, kExitScript = 1, kExitUsage = 2, kExitInternal = 3;
 struct Args {
   std::string file, out;
   std::vector<std::string> defines;
-  bool brief = false, strict = false, timings = false;
+  bool brief = false, strict = false, timings = false, stats = false;
+  std::string quality = "final";
   std::string view = "lateral", size = "800x800";
 };
 
@@ -70,43 +71,60 @@ int runCheck(const Args& a) {
   return kExitOk;
 }
 
-int runBuild(Args a) {
+bool qualityFromName(const std::string& name, pinna::Quality& q) {
+  if (name == "final") q = pinna::Quality::Final;
+  else if (name == "preview") q = pinna::Quality::Preview;
+  else return false;
+  return true;
+}
+
+// Evaluates and builds a script; false (after reporting) on errors.
+bool buildFile(const Args& a, pinna::Diagnostics& diags, std::vector<pinna::ExportNode>& nodes, double& tEval,
+               pinna::BuildTimings& t) {
+  pinna::EvalOptions opts;
+  collectDefines(a.defines, opts);
+  pinna::BuildOptions bo;
+  bo.strict = a.strict;
+  qualityFromName(a.quality, bo.quality);
+  auto t0 = Clock::now();
+  pinna::Scene scene = pinna::evaluateFile(a.file, opts, diags);
+  tEval = msSince(t0);
+  if (diags.hasErrors()) return false;
+  nodes = pinna::buildScene(scene, bo, diags, &t);
+  if (diags.hasErrors()) return false;
+  if (nodes.empty()) {
+    pinna::SourceRange none;
+    diags.error(none, "the script makes no part to write", "declare a part, or export one");
+    return false;
+  }
+  return true;
+}
+
+bool checkBuildArgs(const Args& a) {
+  pinna::EvalOptions probe;
+  pinna::Quality q;
+  if (!collectDefines(a.defines, probe)) return false;
+  if (!qualityFromName(a.quality, q)) {
+    std::cerr << "pinna: error: unknown quality '" << a.quality << "': use preview or final\n";
+    return false;
+  }
+  return true;
+}
+
+int runBuild(const Args& a) {
   pinna::Format format;
   if (!pinna::formatFromPath(a.out, format)) {
     std::cerr << "pinna: error: cannot tell the format of '" << a.out
               << "': use .glb, .gltf, .stl, .obj or .ply\n";
     return kExitUsage;
   }
-  pinna::EvalOptions probe;
-  if (!collectDefines(a.defines, probe)) return kExitUsage;
+  if (!checkBuildArgs(a)) return kExitUsage;
   auto start = Clock::now();
   pinna::Diagnostics diags;
   pinna::ExportModel model;
-  double t[2] = {0, 0};
-  {
-    pinna::EvalOptions opts = probe;
-    auto t0 = Clock::now();
-    pinna::Scene scene = pinna::evaluateFile(a.file, opts, diags);
-    t[0] = msSince(t0);
-    if (diags.hasErrors()) return failed(diags, a);
-    pinna::SweepOptions sopts;
-    sopts.strict = a.strict;
-    auto t1 = Clock::now();
-    std::vector<pinna::PartMesh> parts = pinna::buildParts(scene, sopts, diags);
-    t[1] = msSince(t1);
-    if (diags.hasErrors()) return failed(diags, a);
-    std::map<std::string, int> seen;
-    for (pinna::PartMesh& p : parts) {
-      std::string name = p.name.empty() ? "part" : p.name;
-      int k = ++seen[name];
-      if (k > 1) name += "." + std::to_string(k);
-      model.nodes.push_back({name, std::move(p.mesh)});
-    }
-  }
-  if (model.nodes.empty()) {
-    std::cerr << a.file << ": error: the script makes no part to write\n";
-    return kExitScript;
-  }
+  double tEval = 0;
+  pinna::BuildTimings t;
+  if (!buildFile(a, diags, model.nodes, tEval, t)) return failed(diags, a);
   auto t2 = Clock::now();
   std::string bytes = pinna::encodeModel(model, format);
   double tEncode = msSince(t2);
@@ -124,11 +142,23 @@ int runBuild(Args a) {
     verts += n.mesh.positions.size();
     for (int32_t s : n.mesh.faceSizes) tris += static_cast<size_t>(s - 2);
   }
-  std::printf("wrote %s: %zu parts, %zu vertices, %zu triangles, %.0f ms\n", a.out.c_str(), model.nodes.size(),
-              verts, tris, msSince(start));
+  std::printf("wrote %s: %zu part%s, %zu vertices, %zu triangles, %.0f ms\n", a.out.c_str(), model.nodes.size(),
+              model.nodes.size() == 1 ? "" : "s", verts, tris, msSince(start));
   if (a.timings) {
-    std::printf("  evaluate %8.1f ms\n  sweep    %8.1f ms\n  encode   %8.1f ms\n  write    %8.1f ms\n", t[0],
-                t[1], tEncode, tWrite);
+    std::printf("  evaluate %8.1f ms\n  sweep    %8.1f ms\n  check    %8.1f ms\n  union    %8.1f ms\n"
+                "  blend    %8.1f ms\n  smooth   %8.1f ms\n  encode   %8.1f ms\n  write    %8.1f ms\n",
+                tEval, t.sweep, t.check, t.unite, t.blend, t.smooth, tEncode, tWrite);
+  }
+  if (a.stats) {
+    for (const pinna::ExportNode& n : model.nodes) {
+      pinna::MeshStats st = pinna::meshStats(n.mesh);
+      pinna::DihedralStats dh = pinna::dihedralStats(n.mesh);
+      std::printf("  %s: %s, %s, %zu component%s, volume %.1f mm^3, area %.1f mm^2\n", n.name.c_str(),
+                  st.closed() ? "closed" : "open", st.manifold() ? "manifold" : "not manifold", st.components,
+                  st.components == 1 ? "" : "s", st.volume, st.area);
+      std::printf("  %s: dihedral angles over %zu edges: mean %.2f, p99 %.2f, p99.9 %.2f, max %.2f deg\n",
+                  n.name.c_str(), dh.edges, dh.mean, dh.p99, dh.p999, dh.max);
+    }
   }
   return kExitOk;
 }
@@ -153,14 +183,12 @@ int runRender(const Args& a) {
       return kExitScript;
     }
   } else {
-    pinna::EvalOptions opts;
-    if (!collectDefines(a.defines, opts)) return kExitUsage;
-    pinna::Scene scene = pinna::evaluateFile(a.file, opts, diags);
-    if (diags.hasErrors()) return failed(diags, a);
-    pinna::SweepOptions sopts;
-    sopts.strict = a.strict;
-    for (pinna::PartMesh& p : pinna::buildParts(scene, sopts, diags)) mesh.append(p.mesh);
-    if (diags.hasErrors()) return failed(diags, a);
+    if (!checkBuildArgs(a)) return kExitUsage;
+    std::vector<pinna::ExportNode> nodes;
+    double tEval = 0;
+    pinna::BuildTimings t;
+    if (!buildFile(a, diags, nodes, tEval, t)) return failed(diags, a);
+    for (const pinna::ExportNode& n : nodes) mesh.append(n.mesh);
     report(diags, a);
   }
   std::string png, err;
@@ -197,6 +225,8 @@ int main(int argc, char** argv) {
     cmdBuild->add_option("-D", build.defines, "override a param: -D name=value")->allow_extra_args(false);
     cmdBuild->add_flag("--strict", build.strict, "treat crimping as an error");
     cmdBuild->add_flag("--timings", build.timings, "print the time of each stage");
+    cmdBuild->add_flag("--stats", build.stats, "print closedness, volume and dihedral angles of each output mesh");
+    cmdBuild->add_option("--quality", build.quality, "final (default) or preview: no blend fairing, no subdivision");
 
     CLI::App* cmdRender = app.add_subcommand("render", "render a preview picture of a script or a .glb/.gltf");
     cmdRender->add_option("file", render.file, "the .ear script or glTF file")->required();
@@ -204,6 +234,7 @@ int main(int argc, char** argv) {
     cmdRender->add_option("--view", render.view, "lateral, medial, front, top or three-quarter");
     cmdRender->add_option("--size", render.size, "picture size WIDTHxHEIGHT (default 800x800)");
     cmdRender->add_option("-D", render.defines, "override a param: -D name=value")->allow_extra_args(false);
+    cmdRender->add_option("--quality", render.quality, "final (default) or preview, for a script");
 
     try {
       app.parse(argc, argv);

@@ -1465,8 +1465,20 @@ class Evaluator {
             ok = badWord(it, "cap", {"flat", "round", "none"});
             break;
           }
-          if (it.capEnd != SweepItem::CapEnd::End) s.settings.capStart = c;
-          if (it.capEnd != SweepItem::CapEnd::Start) s.settings.capEnd = c;
+          double radius = 0;
+          if (it.capRadius) {
+            if (!number(*it.capRadius, kLength, "a cap's rim radius", radius)) {
+              ok = false;
+              break;
+            }
+            if (radius <= 0) {
+              diags_.error(it.capRadius->range, "a cap's rim radius must be positive");
+              ok = false;
+              break;
+            }
+          }
+          if (it.capEnd != SweepItem::CapEnd::End) s.settings.capStart = c, s.settings.capStartRadius = radius;
+          if (it.capEnd != SweepItem::CapEnd::Start) s.settings.capEnd = c, s.settings.capEndRadius = radius;
           break;
         }
         case SweepItem::Kind::Key: {

@@ -445,6 +445,10 @@ class Parser {
         advance();
       }
       word("'flat', 'round' or 'none'");
+      // `cap round R`: an optional rim radius on the same line.
+      if (!panic_ && it.word == "round" && !cur().lineStart &&
+          (at(TK::Number) || at(TK::LParen) || at(TK::Minus) || (at(TK::Ident) && !sweepKeywords().count(cur().text))))
+        it.capRadius = parseExpr();
     }
     it.range = join(start, prevRange());
     if (!panic_) body.items.push_back(std::move(it));

@@ -3,6 +3,8 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Triangulation_face_base_with_info_2.h>
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
+#include <CGAL/Polygon_mesh_processing/corefinement.h>
+#include <CGAL/Polygon_mesh_processing/orientation.h>
 #include <CGAL/Polygon_mesh_processing/polygon_soup_to_polygon_mesh.h>
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
 #include <CGAL/Surface_mesh.h>
@@ -10,6 +12,7 @@
 #include <list>
 
 #include "pinna/kernel.hpp"
+#include "surface_mesh.hpp"
 
 namespace pinna {
 namespace {
@@ -79,18 +82,97 @@ bool triangulatePolygon(const std::vector<Vec2>& polygon, std::vector<std::array
 }
 
 bool selfIntersects(const Mesh& mesh) {
-  Mesh tri = triangulated(mesh);
-  std::vector<K::Point_3> points;
-  points.reserve(tri.positions.size());
-  for (const Vec3& p : tri.positions) points.emplace_back(p.x, p.y, p.z);
-  std::vector<std::array<std::size_t, 3>> faces;
-  faces.reserve(tri.faceSizes.size());
-  for (size_t f = 0; f < tri.faceSizes.size(); ++f)
-    faces.push_back({static_cast<std::size_t>(tri.faceVerts[3 * f]), static_cast<std::size_t>(tri.faceVerts[3 * f + 1]),
-                     static_cast<std::size_t>(tri.faceVerts[3 * f + 2])});
-  CGAL::Surface_mesh<K::Point_3> sm;
-  CGAL::Polygon_mesh_processing::polygon_soup_to_polygon_mesh(points, faces, sm);
+  kernel::SurfaceMesh sm;
+  if (!kernel::toSurfaceMesh(mesh, sm)) return true;  // not even a valid polygon mesh
   return CGAL::Polygon_mesh_processing::does_self_intersect(sm);
+}
+
+const char* describe(SolidProblem p) {
+  switch (p) {
+    case SolidProblem::None: return "fine";
+    case SolidProblem::Empty: return "empty";
+    case SolidProblem::Open: return "not closed";
+    case SolidProblem::NonManifold: return "not manifold";
+    case SolidProblem::SelfIntersecting: return "self-intersecting";
+    case SolidProblem::NoVolume: return "not bounding a volume";
+  }
+  return "invalid";
+}
+
+SolidProblem checkSolid(const Mesh& mesh) {
+  namespace PMP = CGAL::Polygon_mesh_processing;
+  if (mesh.faceSizes.empty()) return SolidProblem::Empty;
+  kernel::SurfaceMesh sm;
+  if (!kernel::toSurfaceMesh(mesh, sm)) return SolidProblem::NonManifold;
+  if (!CGAL::is_closed(sm)) return SolidProblem::Open;
+  if (PMP::does_self_intersect(sm)) return SolidProblem::SelfIntersecting;
+  if (!PMP::does_bound_a_volume(sm)) return SolidProblem::NoVolume;
+  return SolidProblem::None;
+}
+
+namespace {
+
+using kernel::SurfaceMesh;
+using Face = SurfaceMesh::Face_index;
+using PartMap = SurfaceMesh::Property_map<Face, int32_t>;
+
+// Carries each face's part through corefinement: split faces keep the part
+// of the face they split, copied faces that of their source. CGAL copies the
+// visitor, so the state lives behind a pointer.
+struct PartVisitor : CGAL::Polygon_mesh_processing::Corefinement::Default_visitor<SurfaceMesh> {
+  struct State {
+    std::map<const SurfaceMesh*, PartMap> maps;
+    int32_t splitting = 0;
+  };
+  std::shared_ptr<State> st = std::make_shared<State>();
+  void before_subface_creations(Face f, SurfaceMesh& tm) { st->splitting = st->maps.at(&tm)[f]; }
+  void after_subface_created(Face f, SurfaceMesh& tm) { st->maps.at(&tm)[f] = st->splitting; }
+  void after_face_copy(Face src, const SurfaceMesh& tsrc, Face dst, SurfaceMesh& tdst) {
+    st->maps.at(&tdst)[dst] = st->maps.at(&tsrc)[src];
+  }
+};
+
+}  // namespace
+
+bool unionSolids(const Mesh& a, const Mesh& b, Mesh& out, std::vector<SeamSegment>& seam, std::string& error) {
+  namespace PMP = CGAL::Polygon_mesh_processing;
+  namespace params = CGAL::parameters;
+  SurfaceMesh ma, mb, mo;
+  if (!kernel::toSurfaceMesh(a, ma) || !kernel::toSurfaceMesh(b, mb)) {
+    error = "an input is not a valid polygon mesh";
+    return false;
+  }
+  // Part ids of b follow those of a.
+  PartMap pb = mb.property_map<Face, int32_t>("f:part").first;
+  for (Face f : mb.faces()) pb[f] += static_cast<int32_t>(a.partNames.size());
+  PartVisitor vis;
+  vis.st->maps[&ma] = ma.property_map<Face, int32_t>("f:part").first;
+  vis.st->maps[&mb] = pb;
+  vis.st->maps[&mo] = mo.add_property_map<Face, int32_t>("f:part", 0).first;
+  auto seamMap = mo.add_property_map<SurfaceMesh::Edge_index, bool>("e:seam", false).first;
+  bool ok = false;
+  try {
+    ok = PMP::corefine_and_compute_union(ma, mb, mo, params::visitor(vis).throw_on_self_intersection(true),
+                                         params::throw_on_self_intersection(true),
+                                         params::edge_is_constrained_map(seamMap));
+  } catch (const PMP::Corefinement::Self_intersection_exception&) {
+    error = "an input intersects itself where the two meet";
+    return false;
+  }
+  if (!ok) {
+    error = "the union is not a manifold surface (the inputs touch along a line or at a point)";
+    return false;
+  }
+  for (SurfaceMesh::Edge_index e : mo.edges()) {
+    if (!seamMap[e]) continue;
+    const auto& p = mo.point(mo.vertex(e, 0));
+    const auto& q = mo.point(mo.vertex(e, 1));
+    seam.push_back({Vec3(p.x(), p.y(), p.z()), Vec3(q.x(), q.y(), q.z())});
+  }
+  kernel::fromSurfaceMesh(mo, out);
+  out.partNames = a.partNames;
+  out.partNames.insert(out.partNames.end(), b.partNames.begin(), b.partNames.end());
+  return true;
 }
 
 }  // namespace pinna

@@ -17,12 +17,16 @@ void Mesh::append(const Mesh& o) {
   for (int32_t v : o.faceVerts) faceVerts.push_back(v + vbase);
   for (PartId p : o.facePart) facePart.push_back(p + pbase);
   partNames.insert(partNames.end(), o.partNames.begin(), o.partNames.end());
+  bool bothNormals = normals.size() + o.normals.size() == positions.size();
+  if (bothNormals) normals.insert(normals.end(), o.normals.begin(), o.normals.end());
+  else normals.clear();
 }
 
 Mesh triangulated(const Mesh& m) {
   Mesh t;
   t.positions = m.positions;
   t.partNames = m.partNames;
+  t.normals = m.normals;
   size_t at = 0;
   for (size_t f = 0; f < m.faceSizes.size(); ++f) {
     int n = m.faceSizes[f];
@@ -53,6 +57,8 @@ Mesh triangulated(const Mesh& m) {
 Mesh transformed(const Mesh& m, const Mat4& t) {
   Mesh r = m;
   for (Vec3& p : r.positions) p = Vec3(t * glm::dvec4(p, 1.0));
+  glm::dmat3 nm = glm::transpose(glm::inverse(glm::dmat3(t)));
+  for (Vec3& n : r.normals) n = glm::normalize(nm * n);
   if (glm::determinant(glm::dmat3(t)) < 0) {
     size_t at = 0;
     for (int32_t n : r.faceSizes) {
@@ -92,6 +98,10 @@ std::vector<Vec3> cornerNormals(const Mesh& m, double creaseAngle) {
   }
   double cosLimit = std::cos(creaseAngle);
   std::vector<Vec3> out(m.faceVerts.size());
+  if (m.normals.size() == m.positions.size()) {
+    for (size_t c = 0; c < m.faceVerts.size(); ++c) out[c] = m.normals[m.faceVerts[c]];
+    return out;
+  }
   for (size_t f = 0; f < nf; ++f) {
     Vec3 own = faceN[f];
     double ol = glm::length(own);
@@ -189,6 +199,39 @@ MeshStats meshStats(const Mesh& m) {
     if (used[v]) comps.insert(find(static_cast<int32_t>(v)));
   s.components = comps.size();
   return s;
+}
+
+DihedralStats dihedralStats(const Mesh& in) {
+  Mesh m = triangulated(in);
+  size_t nf = m.faceSizes.size();
+  std::vector<Vec3> fn(nf);
+  std::map<std::pair<int32_t, int32_t>, std::vector<size_t>> edgeFaces;
+  for (size_t f = 0; f < nf; ++f) {
+    const int32_t* v = &m.faceVerts[3 * f];
+    Vec3 n = glm::cross(m.positions[v[1]] - m.positions[v[0]], m.positions[v[2]] - m.positions[v[0]]);
+    double l = glm::length(n);
+    fn[f] = l > 0 ? n / l : Vec3(0);
+    for (int i = 0; i < 3; ++i) {
+      int32_t a = v[i], b = v[(i + 1) % 3];
+      edgeFaces[{std::min(a, b), std::max(a, b)}].push_back(f);
+    }
+  }
+  std::vector<double> angles;
+  for (const auto& [e, fs] : edgeFaces) {
+    if (fs.size() != 2) continue;
+    double c = std::clamp(glm::dot(fn[fs[0]], fn[fs[1]]), -1.0, 1.0);
+    angles.push_back(std::acos(c) * 180.0 / kPi);
+  }
+  DihedralStats st;
+  st.edges = angles.size();
+  if (angles.empty()) return st;
+  std::sort(angles.begin(), angles.end());
+  for (double a : angles) st.mean += a / static_cast<double>(angles.size());
+  auto pct = [&](double q) { return angles[std::min(angles.size() - 1, static_cast<size_t>(q * static_cast<double>(angles.size())))]; };
+  st.p99 = pct(0.99);
+  st.p999 = pct(0.999);
+  st.max = angles.back();
+  return st;
 }
 
 }  // namespace pinna

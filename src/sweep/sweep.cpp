@@ -359,6 +359,22 @@ std::vector<Frame> sweepFrames(const BezierChain<Vec3>& path, const std::vector<
 
 namespace {
 
+// Whether every point of a closed polygon sees its centroid: the polar angle
+// about the centroid keeps increasing all the way round (counterclockwise).
+bool starShaped(const std::vector<Vec2>& ring) {
+  Vec2 c(0);
+  for (const Vec2& q : ring) c += q;
+  c /= double(ring.size());
+  double total = 0;
+  for (size_t j = 0; j < ring.size(); ++j) {
+    Vec2 a = ring[j] - c, b = ring[(j + 1) % ring.size()] - c;
+    double cross = a.x * b.y - a.y * b.x;
+    if (cross <= 1e-12 * glm::length(a) * glm::length(b)) return false;
+    total += std::atan2(cross, glm::dot(a, b));
+  }
+  return std::fabs(total - 2 * kPi) < 1e-6;
+}
+
 Vec2 rotate2(const Vec2& p, double a) {
   double c = std::cos(a), s = std::sin(a);
   return Vec2(c * p.x - s * p.y, s * p.x + c * p.y);
@@ -528,17 +544,87 @@ bool sweepSolid(const Scene& scene, int index, const SweepOptions& opts, Diagnos
     size_t ring = atStart ? 0 : rings - 1;
     const Frame& f = frames[ring];
     if (style == CapStyle::None) return true;
+    const double rim = atStart ? sw.settings.capStartRadius : sw.settings.capEndRadius;
+    std::vector<Vec2> top = local[ring];  // the outline the flat part closes
+    int32_t topBase = static_cast<int32_t>(ring * static_cast<size_t>(n));
+    Vec3 lift(0);
+    if (style == CapStyle::Round && rim > 0) {
+      // A rounded rim: the outline moves inward along its normal and up along the
+      // tangent on a quarter circle of radius `rim`, then closes flat.
+      std::vector<Vec2> inward(static_cast<size_t>(n));
+      for (int j = 0; j < n; ++j) {
+        Vec2 t = local[ring][static_cast<size_t>((j + 1) % n)] - local[ring][static_cast<size_t>((j + n - 1) % n)];
+        double l = glm::length(t);
+        inward[static_cast<size_t>(j)] = l > 0 ? Vec2(-t.y, t.x) / l : Vec2(0);
+      }
+      Vec3 dir = atStart ? -f.t : f.t;
+      const int kr = opts.roundCapRings;
+      int32_t prevBase = topBase;
+      for (int i = 1; i <= kr; ++i) {
+        double phi = (kPi / 2) * i / kr;
+        int32_t base = static_cast<int32_t>(m.positions.size());
+        for (int j = 0; j < n; ++j) {
+          Vec2 q = local[ring][static_cast<size_t>(j)] + inward[static_cast<size_t>(j)] * (rim * (1 - std::cos(phi)));
+          if (i == kr) top[static_cast<size_t>(j)] = q;
+          m.positions.push_back(f.p + q.x * f.n + q.y * f.b + dir * (rim * std::sin(phi)));
+        }
+        for (int j = 0; j < n; ++j) {
+          int32_t a = prevBase + j, b = prevBase + (j + 1) % n, cc = base + (j + 1) % n, d = base + j;
+          if (atStart) quad(d, cc, b, a);
+          else quad(a, b, cc, d);
+        }
+        prevBase = base;
+      }
+      topBase = prevBase;
+      lift = dir * rim;
+      style = CapStyle::Flat;
+    }
+    if (style == CapStyle::Flat && starShaped(top)) {
+      // Concentric rings toward the centroid, spaced like the ring's points, then
+      // a fan: well-shaped faces that subdivide cleanly.
+      Vec2 c(0);
+      for (const Vec2& q : top) c += q;
+      c /= double(n);
+      double radius = 0, perim = 0;
+      for (int j = 0; j < n; ++j) {
+        radius += glm::length(top[static_cast<size_t>(j)] - c) / n;
+        perim += glm::length(top[static_cast<size_t>((j + 1) % n)] - top[static_cast<size_t>(j)]);
+      }
+      int kr = std::clamp(static_cast<int>(std::lround(radius / (perim / n))), 1, 64);
+      int32_t prevBase = topBase;
+      for (int i = 1; i < kr; ++i) {
+        double scaleDown = 1.0 - double(i) / kr;
+        int32_t base = static_cast<int32_t>(m.positions.size());
+        for (int j = 0; j < n; ++j) {
+          Vec2 q = c + (top[static_cast<size_t>(j)] - c) * scaleDown;
+          m.positions.push_back(f.p + q.x * f.n + q.y * f.b + lift);
+        }
+        for (int j = 0; j < n; ++j) {
+          int32_t a = prevBase + j, b = prevBase + (j + 1) % n, cc = base + (j + 1) % n, d = base + j;
+          if (atStart) quad(d, cc, b, a);
+          else quad(a, b, cc, d);
+        }
+        prevBase = base;
+      }
+      int32_t centre = static_cast<int32_t>(m.positions.size());
+      m.positions.push_back(f.p + c.x * f.n + c.y * f.b + lift);
+      for (int j = 0; j < n; ++j) {
+        if (atStart) tri(centre, prevBase + (j + 1) % n, prevBase + j);
+        else tri(prevBase + j, prevBase + (j + 1) % n, centre);
+      }
+      return true;
+    }
     if (style == CapStyle::Flat) {
       std::vector<std::array<int, 3>> tris;
-      if (!triangulatePolygon(local[ring], tris)) {
+      if (!triangulatePolygon(top, tris)) {
         diags.error(sw.keys[atStart ? 0 : nk - 1].range,
                     "part '" + sw.name + "' cannot be capped flat here: its section crosses itself or repeats a point",
                     "fix the section, or use 'cap round'");
         return false;
       }
       for (const auto& t : tris) {
-        if (atStart) tri(vid(ring, t[0]), vid(ring, t[2]), vid(ring, t[1]));
-        else tri(vid(ring, t[0]), vid(ring, t[1]), vid(ring, t[2]));
+        if (atStart) tri(topBase + t[0], topBase + t[2], topBase + t[1]);
+        else tri(topBase + t[0], topBase + t[1], topBase + t[2]);
       }
       return true;
     }
@@ -577,47 +663,14 @@ bool sweepSolid(const Scene& scene, int index, const SweepOptions& opts, Diagnos
   return capEnd(true) && capEnd(false);
 }
 
-std::vector<PartMesh> buildParts(const Scene& scene, const SweepOptions& opts, Diagnostics& diags) {
-  std::vector<int> roots;
-  if (!scene.exports.empty())
-    for (const Export& e : scene.exports) roots.push_back(e.solid);
-  else
-    roots = scene.parts;
-  std::map<int, std::vector<PartMesh>> memo;
+std::vector<PartMesh> sweepAll(const Scene& scene, const SweepOptions& opts, Diagnostics& diags) {
   std::vector<PartMesh> out;
-  std::function<bool(int, std::vector<PartMesh>&)> build = [&](int i, std::vector<PartMesh>& into) {
-    auto it = memo.find(i);
-    if (it != memo.end()) {
-      into.insert(into.end(), it->second.begin(), it->second.end());
-      return true;
-    }
-    const Solid& s = scene.solids[i];
-    std::vector<PartMesh> made;
-    if (s.kind == Solid::Kind::Sweep) {
-      PartMesh pm;
-      if (!sweepSolid(scene, i, opts, diags, pm)) return false;
-      made.push_back(std::move(pm));
-    } else {
-      std::vector<PartMesh> inputs;
-      for (int in : s.inputs)
-        if (!build(in, inputs)) return false;
-      if (s.kind == Solid::Kind::Transform) {
-        for (PartMesh& pm : inputs) pm.mesh = transformed(pm.mesh, s.matrix);
-      } else {
-        const char* op = s.kind == Solid::Kind::Union ? "union" : s.kind == Solid::Kind::Blend ? "blend" : "smooth";
-        diags.add({Diagnostic::Severity::Note, s.range,
-                   std::string(op) + " is not evaluated yet: its " + std::to_string(inputs.size()) +
-                       " input part" + (inputs.size() == 1 ? " is" : "s are") + " written separately",
-                   {}, {}});
-      }
-      made = std::move(inputs);
-    }
-    memo[i] = made;
-    into.insert(into.end(), made.begin(), made.end());
-    return true;
-  };
-  for (int r : roots)
-    if (!build(r, out)) return {};
+  for (size_t i = 0; i < scene.solids.size(); ++i) {
+    if (scene.solids[i].kind != Solid::Kind::Sweep) continue;
+    PartMesh pm;
+    if (!sweepSolid(scene, static_cast<int>(i), opts, diags, pm)) return {};
+    out.push_back(std::move(pm));
+  }
   return out;
 }
 

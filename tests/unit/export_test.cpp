@@ -5,7 +5,7 @@
 #include <filesystem>
 
 #include "pinna/export.hpp"
-#include "pinna/sweep.hpp"
+#include "pinna/build.hpp"
 #include "test_util.hpp"
 
 namespace pinna {
@@ -37,7 +37,8 @@ ExportModel defaultEar() {
   Scene s = evaluateFile(std::string(PINNA_SOURCE_DIR) + "/models/ear.ear", opts, d);
   EXPECT_FALSE(d.hasErrors()) << d.formatBrief();
   ExportModel m;
-  for (PartMesh& p : buildParts(s, SweepOptions{}, d)) m.nodes.push_back({p.name, std::move(p.mesh)});
+  m.nodes = buildScene(s, BuildOptions{}, d);
+  EXPECT_FALSE(d.hasErrors()) << d.formatBrief();
   return m;
 }
 
@@ -84,7 +85,7 @@ TEST(Export, GlbRoundTripsAndStlCountsTriangles) {
   std::string ply = encodeModel(m, Format::Ply);
   EXPECT_EQ(ply.rfind("ply\nformat binary_little_endian 1.0\n", 0), 0u);
   std::string obj = encodeModel(m, Format::Obj);
-  EXPECT_NE(obj.find("o helix\n"), std::string::npos);
+  EXPECT_NE(obj.find("\no "), std::string::npos);
 }
 
 TEST(Export, ValidatorReportsNoErrorsOrWarnings) {
@@ -128,11 +129,11 @@ TEST(Export, BuildCommandWritesAtomicallyAndDeterministically) {
   std::string out;
   ASSERT_EQ(shell(exe + " build " + src + "/models/ear.ear -o " + (dir / "a.glb").string(), &out), 0) << out;
   EXPECT_NE(out.find("wrote "), std::string::npos);
-  EXPECT_NE(out.find(" parts, "), std::string::npos);
+  EXPECT_NE(out.find(" 1 part, "), std::string::npos) << out;
   ASSERT_EQ(shell(exe + " build " + src + "/models/ear.ear -o " + (dir / "b.glb").string()), 0);
   EXPECT_EQ(test::readText((dir / "a.glb").string()), test::readText((dir / "b.glb").string()));
   for (const char* ext : {"stl", "obj", "ply", "gltf"})
-    EXPECT_EQ(shell(exe + " build " + src + "/models/ear.ear -o " + (dir / "c.").string() + ext), 0) << ext;
+    EXPECT_EQ(shell(exe + " build --quality preview " + src + "/models/ear.ear -o " + (dir / "c.").string() + ext), 0) << ext;
   // A failing build leaves an existing output untouched and writes no new one.
   std::string before = test::readText((dir / "a.glb").string());
   EXPECT_EQ(shell(exe + " build " + src + "/tests/bad/unit_mismatch.ear -o " + (dir / "a.glb").string()), 1);
@@ -141,15 +142,17 @@ TEST(Export, BuildCommandWritesAtomicallyAndDeterministically) {
   EXPECT_FALSE(fs::exists(dir / "new.glb"));
   EXPECT_EQ(shell(exe + " build " + src + "/models/ear.ear -o " + (dir / "x.fbx").string()), 2);
   std::string timings;
-  ASSERT_EQ(shell(exe + " build --timings " + src + "/models/ear.ear -o " + (dir / "t.glb").string(), &timings), 0);
-  EXPECT_NE(timings.find("  sweep "), std::string::npos) << timings;
+  ASSERT_EQ(shell(exe + " build --timings --quality preview " + src + "/models/ear.ear -o " + (dir / "t.glb").string(), &timings), 0);
+  for (const char* stage : {"  sweep ", "  union ", "  blend ", "  smooth "})
+    EXPECT_NE(timings.find(stage), std::string::npos) << timings;
+  EXPECT_EQ(shell(exe + " build --quality rough " + src + "/models/ear.ear -o " + (dir / "t.glb").string()), 2);
 }
 
 TEST(Export, RenderWritesAPicture) {
   fs::path dir = tempDir() / "render";
   fs::create_directories(dir);
   std::string exe = PINNA_EXE, src = PINNA_SOURCE_DIR, out;
-  ASSERT_EQ(shell(exe + " render " + src + "/models/ear.ear -o " + (dir / "e.png").string() + " --size 200x150 --view three-quarter", &out), 0) << out;
+  ASSERT_EQ(shell(exe + " render --quality preview " + src + "/models/ear.ear -o " + (dir / "e.png").string() + " --size 200x150 --view three-quarter", &out), 0) << out;
   std::string png = test::readText((dir / "e.png").string());
   ASSERT_GT(png.size(), 24u);
   EXPECT_EQ(png.substr(1, 3), "PNG");

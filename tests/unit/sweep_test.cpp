@@ -366,7 +366,7 @@ TEST(Sweep, EveryPartOfEveryModelIsClosedAndManifold) {
     EvalOptions opts;
     Scene s = evaluateFile(e.path().string(), opts, d);
     ASSERT_FALSE(d.hasErrors()) << e.path() << "\n" << d.formatBrief();
-    std::vector<PartMesh> parts = buildParts(s, SweepOptions{}, d);
+    std::vector<PartMesh> parts = sweepAll(s, SweepOptions{}, d);
     ASSERT_FALSE(d.hasErrors()) << e.path() << "\n" << d.formatBrief();
     EXPECT_EQ(d.warningCount(), 0u) << e.path() << "\n" << d.formatBrief();
     for (const PartMesh& pm : parts) {

@@ -1,0 +1,203 @@
+#include "pinna/build.hpp"
+
+#include <chrono>
+#include <exception>
+#include <functional>
+#include <map>
+#include <new>
+
+#include "pinna/kernel.hpp"
+#include "pinna/smooth.hpp"
+#include "pinna/sweep.hpp"
+
+namespace pinna {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
+
+struct Built {
+  Mesh mesh;
+  std::vector<SeamSegment> seam;  // seams made by joins inside this solid
+  bool crimped = false;
+};
+
+class Builder {
+ public:
+  Builder(const Scene& s, const BuildOptions& o, Diagnostics& d, BuildTimings& t)
+      : scene_(s), opts_(o), diags_(d), t_(t) {}
+
+  bool build(int index, Built& out) {
+    auto it = memo_.find(index);
+    if (it != memo_.end()) {
+      out = it->second;
+      return true;
+    }
+    const Solid& s = scene_.solids[index];
+    bool ok = false;
+    try {
+      ok = buildSolid(s, index, out);
+    } catch (const std::bad_alloc&) {
+      error(s, "out of memory while building this part");
+    } catch (const std::exception& e) {
+      error(s, std::string("internal error while building this part: ") + e.what());
+    }
+    if (ok) memo_[index] = out;
+    return ok;
+  }
+
+ private:
+  // An error at the statement that made `s`, with the rule calls that led there.
+  Diagnostic& error(const Solid& s, const std::string& msg, const std::string& hint = {}) {
+    Diagnostic& d = diags_.error(s.range, msg, hint);
+    d.notes.insert(d.notes.end(), s.trace.begin(), s.trace.end());
+    return d;
+  }
+
+  static std::string label(const Solid& s) { return s.name.empty() ? std::string("this part") : "part '" + s.name + "'"; }
+
+  bool buildSolid(const Solid& s, int index, Built& out) {
+    switch (s.kind) {
+      case Solid::Kind::Sweep: {
+        auto t0 = Clock::now();
+        PartMesh pm;
+        SweepOptions so;
+        so.strict = opts_.strict;
+        bool ok = sweepSolid(scene_, index, so, diags_, pm);
+        t_.sweep += msSince(t0);
+        out.mesh = std::move(pm.mesh);
+        out.crimped = pm.crimped;
+        return ok;
+      }
+      case Solid::Kind::Transform: {
+        if (!build(s.inputs[0], out)) return false;
+        out.mesh = transformed(out.mesh, s.matrix);
+        for (SeamSegment& seg : out.seam)
+          for (Vec3& p : seg) p = Vec3(s.matrix * glm::dvec4(p, 1.0));
+        return true;
+      }
+      case Solid::Kind::Union:
+      case Solid::Kind::Blend: return join(s, out);
+      case Solid::Kind::Smooth: {
+        if (!build(s.inputs[0], out)) return false;
+        if (opts_.quality == Quality::Preview) return true;
+        auto t0 = Clock::now();
+        Mesh smoothed;
+        std::string err;
+        SmoothOptions so;
+        so.level = s.level;
+        bool ok = smoothMesh(out.mesh, so, smoothed, err);
+        t_.smooth += msSince(t0);
+        if (!ok) {
+          error(s, "smoothing failed: " + err);
+          return false;
+        }
+        out.mesh = std::move(smoothed);
+        out.seam.clear();
+        return true;
+      }
+    }
+    return false;
+  }
+
+  bool checkInput(const Solid& join, int input, const Built& b) {
+    auto t0 = Clock::now();
+    SolidProblem p = checkSolid(b.mesh);
+    t_.check += msSince(t0);
+    if (p == SolidProblem::None) return true;
+    const Solid& in = scene_.solids[input];
+    Diagnostic& d = error(in, label(in) + " cannot be joined: it is " + describe(p),
+                                 p == SolidProblem::SelfIntersecting && b.crimped
+                                     ? "it crimps (see the warning above): make its section smaller there, or bend its path more gently"
+                                     : "");
+    d.notes.push_back({Diagnostic::Severity::Note, join.range, "joined here", {}, {}});
+    return false;
+  }
+
+  bool join(const Solid& s, Built& out) {
+    std::vector<Built> inputs(s.inputs.size());
+    for (size_t i = 0; i < s.inputs.size(); ++i)
+      if (!build(s.inputs[i], inputs[i])) return false;
+    for (size_t i = 0; i < s.inputs.size(); ++i)
+      if (!checkInput(s, s.inputs[i], inputs[i])) return false;
+    // Fold the inputs into one solid; every input must touch what is joined so far.
+    Built acc = inputs[0];
+    std::vector<SeamSegment> ownSeam;
+    for (size_t i = 1; i < inputs.size(); ++i) {
+      auto t0 = Clock::now();
+      Mesh joined;
+      std::vector<SeamSegment> seam;
+      std::string err;
+      bool ok = unionSolids(acc.mesh, inputs[i].mesh, joined, seam, err);
+      t_.unite += msSince(t0);
+      if (!ok) {
+        error(s, "cannot join " + label(scene_.solids[s.inputs[i]]) + ": " + err);
+        return false;
+      }
+      if (seam.empty() && meshStats(joined).components > meshStats(acc.mesh).components) {
+        const Solid& in = scene_.solids[s.inputs[i]];
+        Diagnostic& d = error(in, label(in) + " does not touch the parts joined before it",
+                                     "move it until it overlaps them; a join of parts that do not meet is an error");
+        d.notes.push_back({Diagnostic::Severity::Note, s.range, "joined here", {}, {}});
+        return false;
+      }
+      acc.mesh = std::move(joined);
+      acc.seam.insert(acc.seam.end(), inputs[i].seam.begin(), inputs[i].seam.end());
+      ownSeam.insert(ownSeam.end(), seam.begin(), seam.end());
+    }
+    acc.seam.insert(acc.seam.end(), ownSeam.begin(), ownSeam.end());
+    acc.crimped = false;
+    if (s.kind == Solid::Kind::Blend && opts_.quality == Quality::Final) {
+      auto t0 = Clock::now();
+      BlendOptions bo;
+      bo.radius = s.radius;
+      std::string err;
+      BlendStatus st = blendSeam(acc.mesh, ownSeam, bo, err);
+      t_.blend += msSince(t0);
+      if (st != BlendStatus::Ok) {
+        std::string hint = st == BlendStatus::TooWide ? "use a smaller radius" : "";
+        error(s, "cannot blend with radius " + fmtMm(s.radius) + ": " + err, hint);
+        return false;
+      }
+    }
+    out = std::move(acc);
+    return true;
+  }
+
+  static std::string fmtMm(double r) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%g mm", r);
+    return buf;
+  }
+
+  const Scene& scene_;
+  const BuildOptions& opts_;
+  Diagnostics& diags_;
+  BuildTimings& t_;
+  std::map<int, Built> memo_;
+};
+
+}  // namespace
+
+std::vector<ExportNode> buildScene(const Scene& scene, const BuildOptions& opts, Diagnostics& diags,
+                                   BuildTimings* timings) {
+  BuildTimings local;
+  Builder b(scene, opts, diags, timings ? *timings : local);
+  std::vector<int> roots;
+  for (const Export& e : scene.exports) roots.push_back(e.solid);
+  if (roots.empty()) roots = scene.parts;
+  std::vector<ExportNode> nodes;
+  std::map<std::string, int> seen;
+  for (int r : roots) {
+    Built built;
+    if (!b.build(r, built)) return {};
+    std::string name = scene.solids[r].name.empty() ? "part" : scene.solids[r].name;
+    if (++seen[name] > 1) name += "." + std::to_string(seen[name]);
+    built.mesh.partNames = built.mesh.partNames.empty() ? std::vector<std::string>{name} : built.mesh.partNames;
+    nodes.push_back({name, std::move(built.mesh)});
+  }
+  return nodes;
+}
+
+}  // namespace pinna

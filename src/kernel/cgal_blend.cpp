@@ -1,0 +1,134 @@
+// Seam blending: remesh the band around a join's seam, then fair it (see
+// include/pinna/kernel.hpp). The second and last CGAL translation unit.
+#include <CGAL/AABB_face_graph_triangle_primitive.h>
+#include <CGAL/AABB_segment_primitive.h>
+#include <CGAL/AABB_traits.h>
+#include <CGAL/AABB_tree.h>
+#include <CGAL/Polygon_mesh_processing/fair.h>
+#include <CGAL/Polygon_mesh_processing/remesh.h>
+#include <CGAL/Polygon_mesh_processing/self_intersections.h>
+
+#include <cstdio>
+#include <iterator>
+#include <set>
+
+#include "pinna/kernel.hpp"
+#include "surface_mesh.hpp"
+
+namespace pinna {
+
+namespace {
+
+using kernel::K;
+using kernel::SurfaceMesh;
+using Segment = K::Segment_3;
+using SegIt = std::vector<Segment>::const_iterator;
+using Primitive = CGAL::AABB_segment_primitive<K, SegIt>;
+using Tree = CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>>;
+using Vertex = SurfaceMesh::Vertex_index;
+using Face = SurfaceMesh::Face_index;
+using FacePrimitive = CGAL::AABB_face_graph_triangle_primitive<SurfaceMesh>;
+using FaceTree = CGAL::AABB_tree<CGAL::AABB_traits<K, FacePrimitive>>;
+
+// Faces made by remeshing have no part yet: give each the part of the
+// nearest face of the surface as it was before.
+void restoreParts(SurfaceMesh& sm, const SurfaceMesh& before) {
+  auto part = sm.property_map<Face, int32_t>("f:part").first;
+  auto oldPart = before.property_map<Face, int32_t>("f:part").first;
+  FaceTree tree(faces(before).first, faces(before).second, before);
+  tree.accelerate_distance_queries();
+  for (Face f : sm.faces()) {
+    if (part[f] >= 0) continue;
+    K::Point_3 c = CGAL::centroid(sm.point(sm.target(sm.halfedge(f))), sm.point(sm.target(sm.next(sm.halfedge(f)))),
+                                  sm.point(sm.source(sm.halfedge(f))));
+    part[f] = oldPart[tree.closest_point_and_primitive(c).second];
+  }
+}
+
+}  // namespace
+
+BlendStatus blendSeam(Mesh& mesh, const std::vector<SeamSegment>& seam, const BlendOptions& opts,
+                      std::string& error) {
+  namespace PMP = CGAL::Polygon_mesh_processing;
+  namespace params = CGAL::parameters;
+  if (seam.empty()) {
+    error = "the parts do not meet, so there is no seam to blend";
+    return BlendStatus::NoSeam;
+  }
+  SurfaceMesh sm;
+  if (!kernel::toSurfaceMesh(mesh, sm)) {
+    error = "the joined mesh is not a valid polygon mesh";
+    return BlendStatus::Failed;
+  }
+  std::vector<Segment> segs;
+  segs.reserve(seam.size());
+  for (const SeamSegment& s : seam) segs.emplace_back(K::Point_3(s[0].x, s[0].y, s[0].z), K::Point_3(s[1].x, s[1].y, s[1].z));
+  Tree tree(segs.begin(), segs.end());
+  tree.accelerate_distance_queries();
+  const double r2 = opts.radius * opts.radius;
+  auto near = [&](Vertex v) { return tree.squared_distance(sm.point(v)) <= r2; };
+
+  // The band: every face with a vertex within the radius of the seam.
+  auto bandFaces = [&]() {
+    std::vector<Face> band;
+    for (Face f : sm.faces()) {
+      for (Vertex v : CGAL::vertices_around_face(sm.halfedge(f), sm)) {
+        if (near(v)) {
+          band.push_back(f);
+          break;
+        }
+      }
+    }
+    return band;
+  };
+  std::vector<Face> band = bandFaces();
+  if (band.size() * 10 > sm.number_of_faces() * 9) {
+    error = "the band within the radius covers " + std::to_string(100 * band.size() / sm.number_of_faces()) +
+            "% of the surface";
+    return BlendStatus::TooWide;
+  }
+  const double edge = std::max(0.1, opts.radius / 4);
+  try {
+    SurfaceMesh before = sm;
+    PMP::isotropic_remeshing(band, edge, sm, params::number_of_iterations(3));
+    sm.collect_garbage();
+    restoreParts(sm, before);
+    if (opts.fair) {
+      // Fair the vertices strictly inside the band; its rim stays fixed, so the
+      // surface outside the band does not move and meets the fillet tangentially.
+      std::set<Vertex> region;
+      for (Vertex v : sm.vertices())
+        if (near(v) && !sm.is_border(v)) region.insert(v);
+      std::set<Vertex> inside;
+      for (Vertex v : region) {
+        bool rim = false;
+        for (Vertex w : CGAL::vertices_around_target(sm.halfedge(v), sm)) rim = rim || !region.count(w);
+        if (!rim) inside.insert(v);
+      }
+      std::vector<Vertex> verts(inside.begin(), inside.end());
+      if (!verts.empty() && !PMP::fair(sm, verts, params::fairing_continuity(1))) {
+        error = "fairing found no solution for this band";
+        return BlendStatus::Failed;
+      }
+    }
+  } catch (const std::exception& e) {
+    error = std::string("the blend failed: ") + e.what();
+    return BlendStatus::Failed;
+  }
+  std::vector<std::pair<Face, Face>> crossing;
+  PMP::self_intersections(sm, std::back_inserter(crossing));
+  if (!crossing.empty()) {
+    auto p = sm.point(sm.target(sm.halfedge(crossing.front().first)));
+    char at[96];
+    std::snprintf(at, sizeof at, " near (%.1f, %.1f, %.1f) mm", p.x(), p.y(), p.z());
+    error = std::string("the rounded band folds over itself") + at;
+    return BlendStatus::TooWide;
+  }
+  Mesh out;
+  kernel::fromSurfaceMesh(sm, out);
+  out.partNames = mesh.partNames;
+  mesh = std::move(out);
+  return BlendStatus::Ok;
+}
+
+}  // namespace pinna

@@ -1,0 +1,104 @@
+// Subdivision through OpenSubdiv Far: the only file that sees OpenSubdiv.
+#include "pinna/smooth.hpp"
+
+#include <opensubdiv/far/error.h>
+#include <opensubdiv/far/primvarRefiner.h>
+#include <opensubdiv/far/topologyDescriptor.h>
+#include <opensubdiv/far/topologyRefinerFactory.h>
+
+#include <memory>
+
+namespace pinna {
+
+namespace {
+
+namespace Far = OpenSubdiv::Far;
+namespace Sdc = OpenSubdiv::Sdc;
+
+// The vertex type PrimvarRefiner interpolates.
+struct Point {
+  double x = 0, y = 0, z = 0;
+  void Clear(void* = nullptr) { x = y = z = 0; }
+  void AddWithWeight(const Point& p, double w) {
+    x += w * p.x;
+    y += w * p.y;
+    z += w * p.z;
+  }
+};
+
+thread_local std::string* osdError = nullptr;
+void onError(Far::ErrorType, const char* message) {
+  if (osdError && osdError->empty()) *osdError = message;
+}
+
+}  // namespace
+
+bool smoothMesh(const Mesh& in, const SmoothOptions& opts, Mesh& out, std::string& error) {
+  if (in.faceSizes.empty()) {
+    error = "nothing to smooth";
+    return false;
+  }
+  bool allTriangles = true;
+  for (int32_t n : in.faceSizes) allTriangles = allTriangles && n == 3;
+  Far::TopologyDescriptor desc;
+  desc.numVertices = static_cast<int>(in.positions.size());
+  desc.numFaces = static_cast<int>(in.faceSizes.size());
+  desc.numVertsPerFace = in.faceSizes.data();
+  desc.vertIndicesPerFace = in.faceVerts.data();
+  Sdc::Options sdc;
+  sdc.SetVtxBoundaryInterpolation(Sdc::Options::VTX_BOUNDARY_EDGE_ONLY);
+  Sdc::SchemeType scheme = allTriangles ? Sdc::SCHEME_LOOP : Sdc::SCHEME_CATMARK;
+  error.clear();
+  osdError = &error;
+  Far::SetErrorCallback(onError);
+  std::unique_ptr<Far::TopologyRefiner> refiner(Far::TopologyRefinerFactory<Far::TopologyDescriptor>::Create(
+      desc, Far::TopologyRefinerFactory<Far::TopologyDescriptor>::Options(scheme, sdc)));
+  if (!refiner) {
+    osdError = nullptr;
+    if (error.empty()) error = "OpenSubdiv could not build the mesh's topology";
+    return false;
+  }
+  Far::TopologyRefiner::UniformOptions uniform(opts.level);
+  uniform.fullTopologyInLastLevel = true;
+  refiner->RefineUniform(uniform);
+  osdError = nullptr;
+
+  // Interpolate level by level, then move the last level to the limit.
+  std::vector<Point> cur(in.positions.size());
+  for (size_t i = 0; i < in.positions.size(); ++i) cur[i] = {in.positions[i].x, in.positions[i].y, in.positions[i].z};
+  Far::PrimvarRefinerReal<double> primvar(*refiner);
+  for (int l = 1; l <= opts.level; ++l) {
+    std::vector<Point> next(static_cast<size_t>(refiner->GetLevel(l).GetNumVertices()));
+    Point* src = cur.data();
+    Point* dst = next.data();
+    primvar.Interpolate(l, src, dst);
+    cur.swap(next);
+  }
+  std::vector<Point> limit(cur.size()), du(cur.size()), dv(cur.size());
+  Point *src = cur.data(), *pl = limit.data(), *pu = du.data(), *pv = dv.data();
+  primvar.Limit(src, pl, pu, pv);
+
+  const Far::TopologyLevel& last = refiner->GetLevel(opts.level);
+  out = Mesh{};
+  out.partNames = in.partNames;
+  out.positions.reserve(limit.size());
+  out.normals.reserve(limit.size());
+  for (size_t i = 0; i < limit.size(); ++i) {
+    out.positions.emplace_back(limit[i].x, limit[i].y, limit[i].z);
+    Vec3 n = glm::cross(Vec3(du[i].x, du[i].y, du[i].z), Vec3(dv[i].x, dv[i].y, dv[i].z));
+    double len = glm::length(n);
+    out.normals.push_back(len > 0 ? n / len : Vec3(0, 0, 1));
+  }
+  for (int f = 0; f < last.GetNumFaces(); ++f) {
+    Far::ConstIndexArray fv = last.GetFaceVertices(f);
+    out.faceSizes.push_back(fv.size());
+    for (int k = 0; k < fv.size(); ++k) out.faceVerts.push_back(fv[k]);
+    // Walk the parents back to the input face to find the part.
+    int parent = f;
+    for (int l = opts.level; l > 0; --l) parent = refiner->GetLevel(l).GetFaceParentFace(parent);
+    out.facePart.push_back(in.facePart.empty() ? 0 : in.facePart[static_cast<size_t>(parent)]);
+  }
+  return true;
+}
+
+}  // namespace pinna
