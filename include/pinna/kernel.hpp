@@ -32,12 +32,25 @@ const char* describe(SolidProblem p);
 /// A piece of the curve where two solids were joined (mm).
 using SeamSegment = std::array<Vec3, 2>;
 
-/// The union of two closed solids by corefinement (exact predicates,
-/// inexact constructions). The result is triangles; each face keeps its part
-/// (partNames of both inputs are concatenated) and the intersection curve is
-/// appended to `seam`. False (with `error`) when CGAL cannot build a manifold
-/// result.
+/// Joins closed solids by corefinement, in order: the union of all of them,
+/// or (`difference`) the first with the others cut away. The fold runs in
+/// exact arithmetic (exact predicates and constructions) and is rounded to
+/// doubles once at the end. The result is triangles; each face keeps its part
+/// (the inputs' partNames are concatenated); the intersection curves are
+/// appended to `seam`. `touched[i]` (i >= 1) tells whether input i met the
+/// solid before it, `separate[i]` whether it added a separate piece. False
+/// (with `error` and `failed`, the input being joined) when CGAL fails.
+struct JoinResult {
+  std::vector<bool> touched, separate;
+  size_t failed = 0;
+  std::string error;
+};
+bool joinSolids(bool difference, const std::vector<const Mesh*>& inputs, Mesh& out, std::vector<SeamSegment>& seam,
+                JoinResult& result);
+
+/// Two-input shorthands of joinSolids.
 bool unionSolids(const Mesh& a, const Mesh& b, Mesh& out, std::vector<SeamSegment>& seam, std::string& error);
+bool differenceSolids(const Mesh& a, const Mesh& b, Mesh& out, std::vector<SeamSegment>& seam, std::string& error);
 
 struct BlendOptions {
   double radius = 1;   // mm: the band on each side of the seam that is rounded

@@ -73,7 +73,7 @@ constexpr int kMaxBetween = 1000;
 constexpr int kMaxSmoothLevel = 4;
 
 struct Solid {
-  enum class Kind { Sweep, Union, Blend, Smooth, Transform };
+  enum class Kind { Sweep, Union, Blend, Difference, Smooth, Transform };
   Kind kind = Kind::Sweep;
   std::string name;        // the `part` name, or the rule that made it
   SourceRange range;       // the statement or expression that made it
@@ -85,7 +85,7 @@ struct Solid {
   SweepSettings settings;
   // Union / Blend / Smooth / Transform
   std::vector<int> inputs;   // indices into Scene::solids, always smaller than this one's
-  double radius = 0;         // Blend, mm
+  double radius = 0;         // Blend; Difference: rounding of the cut's rim (0 = sharp), mm
   int level = 0;             // Smooth
   Mat4 matrix{1.0};          // Transform, applied to positions in mm
 };

@@ -21,6 +21,7 @@ struct Built {
   Mesh mesh;
   std::vector<SeamSegment> seam;  // seams made by joins inside this solid
   bool crimped = false;
+  bool joined = false;            // made by a join (not a user-made sweep)
 };
 
 class Builder {
@@ -78,7 +79,8 @@ class Builder {
         return true;
       }
       case Solid::Kind::Union:
-      case Solid::Kind::Blend: return join(s, out);
+      case Solid::Kind::Blend:
+      case Solid::Kind::Difference: return join(s, out);
       case Solid::Kind::Smooth: {
         if (!build(s.inputs[0], out)) return false;
         if (opts_.quality == Quality::Preview) return true;
@@ -102,6 +104,9 @@ class Builder {
   }
 
   bool checkInput(const Solid& join, int input, const Built& b) {
+    // A join's own output came from checked inputs through exact arithmetic;
+    // CGAL throws if a crossing its rounding left matters to the next join.
+    if (b.joined) return true;
     auto t0 = Clock::now();
     SolidProblem p = checkSolid(b.mesh);
     t_.check += msSince(t0);
@@ -122,33 +127,40 @@ class Builder {
     for (size_t i = 0; i < s.inputs.size(); ++i)
       if (!checkInput(s, s.inputs[i], inputs[i])) return false;
     // Fold the inputs into one solid; every input must touch what is joined so far.
-    Built acc = inputs[0];
+    bool cut = s.kind == Solid::Kind::Difference;
+    std::vector<const Mesh*> meshes;
+    for (const Built& b : inputs) meshes.push_back(&b.mesh);
+    Built acc;
     std::vector<SeamSegment> ownSeam;
+    JoinResult jr;
+    auto t0 = Clock::now();
+    bool ok = joinSolids(cut, meshes, acc.mesh, ownSeam, jr);
+    t_.unite += msSince(t0);
+    if (!ok) {
+      error(s, std::string("cannot ") + (cut ? "cut away " : "join ") + label(scene_.solids[s.inputs[jr.failed]]) +
+                   ": " + jr.error);
+      return false;
+    }
     for (size_t i = 1; i < inputs.size(); ++i) {
-      auto t0 = Clock::now();
-      Mesh joined;
-      std::vector<SeamSegment> seam;
-      std::string err;
-      bool ok = unionSolids(acc.mesh, inputs[i].mesh, joined, seam, err);
-      t_.unite += msSince(t0);
-      if (!ok) {
-        error(s, "cannot join " + label(scene_.solids[s.inputs[i]]) + ": " + err);
+      const Solid& in = scene_.solids[s.inputs[i]];
+      if (cut && !jr.touched[i]) {
+        Diagnostic& d = error(in, label(in) + " does not cut the part it is taken from",
+                              "move it until it crosses that part's surface");
+        d.notes.push_back({Diagnostic::Severity::Note, s.range, "cut here", {}, {}});
         return false;
       }
-      if (seam.empty() && meshStats(joined).components > meshStats(acc.mesh).components) {
-        const Solid& in = scene_.solids[s.inputs[i]];
+      if (!cut && !jr.touched[i] && jr.separate[i]) {
         Diagnostic& d = error(in, label(in) + " does not touch the parts joined before it",
-                                     "move it until it overlaps them; a join of parts that do not meet is an error");
+                              "move it until it overlaps them; a join of parts that do not meet is an error");
         d.notes.push_back({Diagnostic::Severity::Note, s.range, "joined here", {}, {}});
         return false;
       }
-      acc.mesh = std::move(joined);
-      acc.seam.insert(acc.seam.end(), inputs[i].seam.begin(), inputs[i].seam.end());
-      ownSeam.insert(ownSeam.end(), seam.begin(), seam.end());
     }
+    for (const Built& b : inputs) acc.seam.insert(acc.seam.end(), b.seam.begin(), b.seam.end());
     acc.seam.insert(acc.seam.end(), ownSeam.begin(), ownSeam.end());
-    acc.crimped = false;
-    if (s.kind == Solid::Kind::Blend && opts_.quality == Quality::Final) {
+    acc.joined = true;
+    bool rounds = s.kind == Solid::Kind::Blend || (s.kind == Solid::Kind::Difference && s.radius > 0);
+    if (rounds && opts_.quality == Quality::Final) {
       auto t0 = Clock::now();
       BlendOptions bo;
       bo.radius = s.radius;
@@ -157,7 +169,9 @@ class Builder {
       t_.blend += msSince(t0);
       if (st != BlendStatus::Ok) {
         std::string hint = st == BlendStatus::TooWide ? "use a smaller radius" : "";
-        error(s, "cannot blend with radius " + fmtMm(s.radius) + ": " + err, hint);
+        error(s, std::string("cannot ") + (s.kind == Solid::Kind::Blend ? "blend" : "round the cut") + " with radius " +
+                     fmtMm(s.radius) + ": " + err,
+              hint);
         return false;
       }
     }

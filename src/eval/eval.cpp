@@ -76,7 +76,7 @@ std::string fmt(double x) {
 const std::set<std::string>& builtinNames() {
   static const std::set<std::string> b = {
       "min", "max", "clamp", "abs", "sqrt", "sin", "cos", "tan", "atan2", "lerp", "x", "y",
-      "z", "translate", "rotate", "scale", "mirror", "union", "blend", "smooth", "at", "on"};
+      "z", "translate", "rotate", "scale", "mirror", "union", "blend", "difference", "smooth", "at", "on"};
   return b;
 }
 
@@ -275,10 +275,10 @@ class Evaluator {
 
   // --- declarations -------------------------------------------------------------
   void evalDecl(const Decl& d, bool isMain) {
-    size_t errorsBefore = diags_.errorCount();
     evalDeclBody(d, isMain);
-    if (diags_.errorCount() > errorsBefore && !d.name.empty() && !globals_.count(d.name))
-      failed_.insert(d.name);
+    // A named declaration that bound nothing failed (its error, or the one it
+    // depends on, was reported): later uses stay silent.
+    if (!d.name.empty() && d.kind != Decl::Kind::Rule && !globals_.count(d.name)) failed_.insert(d.name);
   }
 
   void evalDeclBody(const Decl& d, bool isMain) {
@@ -788,6 +788,7 @@ class Evaluator {
     }
     if (f == "union") return evalUnion(e);
     if (f == "blend") return evalBlend(e);
+    if (f == "difference") return evalDifference(e);
     if (f == "smooth") return evalSmooth(e);
     if (f == "translate" || f == "rotate" || f == "scale" || f == "mirror") return evalTransform(e);
     if (f == "at") return evalAt(e);
@@ -1118,6 +1119,26 @@ class Evaluator {
     if (s.radius <= 0) {
       diags_.error(r->range, "the blend radius must be positive, found " + fmt(s.radius) + " mm");
       return {};
+    }
+    return addSolid(std::move(s), e.range);
+  }
+
+  Value evalDifference(const Expr& e) {
+    if (!checkArity(e, 2, SIZE_MAX, {"radius"})) return {};
+    Solid s;
+    s.kind = Solid::Kind::Difference;
+    for (size_t i = 0; i < e.args.size(); ++i) {
+      if (!e.argNames[i].empty()) continue;
+      int idx;
+      if (!solidArg(*e.args[i], idx)) return {};
+      s.inputs.push_back(idx);
+    }
+    if (const Expr* r = namedArg(e, "radius")) {
+      if (!number(*r, kLength, "the rounding radius", s.radius)) return {};
+      if (s.radius <= 0) {
+        diags_.error(r->range, "the rounding radius must be positive, found " + fmt(s.radius) + " mm");
+        return {};
+      }
     }
     return addSolid(std::move(s), e.range);
   }

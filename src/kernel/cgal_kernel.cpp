@@ -3,6 +3,7 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Triangulation_face_base_with_info_2.h>
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
+#include <CGAL/Polygon_mesh_processing/connected_components.h>
 #include <CGAL/Polygon_mesh_processing/corefinement.h>
 #include <CGAL/Polygon_mesh_processing/orientation.h>
 #include <CGAL/Polygon_mesh_processing/polygon_soup_to_polygon_mesh.h>
@@ -112,67 +113,117 @@ SolidProblem checkSolid(const Mesh& mesh) {
 
 namespace {
 
-using kernel::SurfaceMesh;
-using Face = SurfaceMesh::Face_index;
-using PartMap = SurfaceMesh::Property_map<Face, int32_t>;
-
 // Carries each face's part through corefinement: split faces keep the part
 // of the face they split, copied faces that of their source. CGAL copies the
 // visitor, so the state lives behind a pointer.
-struct PartVisitor : CGAL::Polygon_mesh_processing::Corefinement::Default_visitor<SurfaceMesh> {
+template <typename SM>
+struct PartVisitor : CGAL::Polygon_mesh_processing::Corefinement::Default_visitor<SM> {
+  using Face = typename SM::Face_index;
+  using PartMap = typename SM::template Property_map<Face, int32_t>;
   struct State {
-    std::map<const SurfaceMesh*, PartMap> maps;
+    std::map<const SM*, PartMap> maps;
     int32_t splitting = 0;
   };
   std::shared_ptr<State> st = std::make_shared<State>();
-  void before_subface_creations(Face f, SurfaceMesh& tm) { st->splitting = st->maps.at(&tm)[f]; }
-  void after_subface_created(Face f, SurfaceMesh& tm) { st->maps.at(&tm)[f] = st->splitting; }
-  void after_face_copy(Face src, const SurfaceMesh& tsrc, Face dst, SurfaceMesh& tdst) {
-    st->maps.at(&tdst)[dst] = st->maps.at(&tsrc)[src];
-  }
+  void before_subface_creations(Face f, SM& tm) { st->splitting = st->maps.at(&tm)[f]; }
+  void after_subface_created(Face f, SM& tm) { st->maps.at(&tm)[f] = st->splitting; }
+  void after_face_copy(Face src, const SM& tsrc, Face dst, SM& tdst) { st->maps.at(&tdst)[dst] = st->maps.at(&tsrc)[src]; }
 };
 
 }  // namespace
 
-bool unionSolids(const Mesh& a, const Mesh& b, Mesh& out, std::vector<SeamSegment>& seam, std::string& error) {
+// Booleans run with exact constructions, folded without rounding between
+// steps: a chain of unions rounded to doubles after every step left crossing
+// slivers at triple junctions.
+bool joinSolids(bool difference, const std::vector<const Mesh*>& inputs, Mesh& out, std::vector<SeamSegment>& seam,
+                JoinResult& result) {
   namespace PMP = CGAL::Polygon_mesh_processing;
   namespace params = CGAL::parameters;
-  SurfaceMesh ma, mb, mo;
-  if (!kernel::toSurfaceMesh(a, ma) || !kernel::toSurfaceMesh(b, mb)) {
-    error = "an input is not a valid polygon mesh";
+  using SM = kernel::ExactSurfaceMesh;
+  using Face = SM::Face_index;
+  result = JoinResult{};
+  result.touched.assign(inputs.size(), true);
+  result.separate.assign(inputs.size(), false);
+  if (inputs.empty()) return false;
+  SM acc;
+  if (!kernel::toSurfaceMesh(*inputs[0], acc)) {
+    result.error = "it is not a valid polygon mesh";
     return false;
   }
-  // Part ids of b follow those of a.
-  PartMap pb = mb.property_map<Face, int32_t>("f:part").first;
-  for (Face f : mb.faces()) pb[f] += static_cast<int32_t>(a.partNames.size());
-  PartVisitor vis;
-  vis.st->maps[&ma] = ma.property_map<Face, int32_t>("f:part").first;
-  vis.st->maps[&mb] = pb;
-  vis.st->maps[&mo] = mo.add_property_map<Face, int32_t>("f:part", 0).first;
-  auto seamMap = mo.add_property_map<SurfaceMesh::Edge_index, bool>("e:seam", false).first;
-  bool ok = false;
-  try {
-    ok = PMP::corefine_and_compute_union(ma, mb, mo, params::visitor(vis).throw_on_self_intersection(true),
-                                         params::throw_on_self_intersection(true),
-                                         params::edge_is_constrained_map(seamMap));
-  } catch (const PMP::Corefinement::Self_intersection_exception&) {
-    error = "an input intersects itself where the two meet";
-    return false;
+  std::vector<std::string> names = inputs[0]->partNames;
+  auto countComponents = [](SM& m) {
+    auto fcc = m.add_property_map<Face, std::size_t>("f:cc", 0).first;
+    std::size_t n = PMP::connected_components(m, fcc);
+    m.remove_property_map(fcc);
+    return n;
+  };
+  std::size_t comps = countComponents(acc);
+  for (size_t i = 1; i < inputs.size(); ++i) {
+    result.failed = i;
+    SM next, mo;
+    if (!kernel::toSurfaceMesh(*inputs[i], next)) {
+      result.error = "it is not a valid polygon mesh";
+      return false;
+    }
+    auto pn = next.property_map<Face, int32_t>("f:part").first;
+    for (Face f : next.faces()) pn[f] += static_cast<int32_t>(names.size());
+    PartVisitor<SM> vis;
+    vis.st->maps[&acc] = acc.property_map<Face, int32_t>("f:part").first;
+    vis.st->maps[&next] = pn;
+    vis.st->maps[&mo] = mo.add_property_map<Face, int32_t>("f:part", 0).first;
+    auto seamMap = mo.add_property_map<SM::Edge_index, bool>("e:seam", false).first;
+    bool ok = false;
+    try {
+      ok = difference ? PMP::corefine_and_compute_difference(acc, next, mo,
+                                                             params::visitor(vis).throw_on_self_intersection(true),
+                                                             params::throw_on_self_intersection(true),
+                                                             params::edge_is_constrained_map(seamMap))
+                      : PMP::corefine_and_compute_union(acc, next, mo,
+                                                        params::visitor(vis).throw_on_self_intersection(true),
+                                                        params::throw_on_self_intersection(true),
+                                                        params::edge_is_constrained_map(seamMap));
+    } catch (const PMP::Corefinement::Self_intersection_exception&) {
+      result.error = "a solid intersects itself where the two meet";
+      return false;
+    }
+    if (!ok) {
+      result.error = std::string("the ") + (difference ? "difference" : "union") +
+                     " is not a manifold surface (the solids touch along a line or at a point)";
+      return false;
+    }
+    size_t before = seam.size();
+    for (SM::Edge_index e : mo.edges()) {
+      if (!seamMap[e]) continue;
+      const auto& p = mo.point(mo.vertex(e, 0));
+      const auto& q = mo.point(mo.vertex(e, 1));
+      seam.push_back({Vec3(kernel::toDouble(p.x()), kernel::toDouble(p.y()), kernel::toDouble(p.z())),
+                      Vec3(kernel::toDouble(q.x()), kernel::toDouble(q.y()), kernel::toDouble(q.z()))});
+    }
+    mo.remove_property_map(seamMap);
+    std::size_t now = countComponents(mo);
+    result.touched[i] = seam.size() > before;
+    result.separate[i] = now > comps;
+    comps = now;
+    names.insert(names.end(), inputs[i]->partNames.begin(), inputs[i]->partNames.end());
+    acc = std::move(mo);
   }
-  if (!ok) {
-    error = "the union is not a manifold surface (the inputs touch along a line or at a point)";
-    return false;
-  }
-  for (SurfaceMesh::Edge_index e : mo.edges()) {
-    if (!seamMap[e]) continue;
-    const auto& p = mo.point(mo.vertex(e, 0));
-    const auto& q = mo.point(mo.vertex(e, 1));
-    seam.push_back({Vec3(p.x(), p.y(), p.z()), Vec3(q.x(), q.y(), q.z())});
-  }
-  kernel::fromSurfaceMesh(mo, out);
-  out.partNames = a.partNames;
-  out.partNames.insert(out.partNames.end(), b.partNames.begin(), b.partNames.end());
+  kernel::fromSurfaceMesh(acc, out);
+  out.partNames = names;
   return true;
+}
+
+bool unionSolids(const Mesh& a, const Mesh& b, Mesh& out, std::vector<SeamSegment>& seam, std::string& error) {
+  JoinResult r;
+  bool ok = joinSolids(false, {&a, &b}, out, seam, r);
+  error = r.error;
+  return ok;
+}
+
+bool differenceSolids(const Mesh& a, const Mesh& b, Mesh& out, std::vector<SeamSegment>& seam, std::string& error) {
+  JoinResult r;
+  bool ok = joinSolids(true, {&a, &b}, out, seam, r);
+  error = r.error;
+  return ok;
 }
 
 }  // namespace pinna

@@ -1,0 +1,286 @@
+// The join stage: union, blend, difference, smooth, and the build of every model.
+#include <cmath>
+#include <filesystem>
+#include <set>
+
+#include "pinna/build.hpp"
+#include "pinna/kernel.hpp"
+#include "pinna/smooth.hpp"
+#include "pinna/sweep.hpp"
+#include "test_util.hpp"
+
+namespace pinna {
+namespace {
+
+// Two cylinders of radius r and length 2h crossing at right angles through
+// each other's axes, with the given caps and join.
+std::string crossing(double r, double h, const std::string& cap, const std::string& exportExpr) {
+  std::ostringstream s;
+  s << "rule disc(r) = section {\n start (r, 0)\n curve (r, 0.5523 * r), (0.5523 * r, r), (0, r)\n"
+       " smooth (-r, 0.5523 * r), (-r, 0)\n smooth (-0.5523 * r, -r), (0, -r)\n smooth (r, -0.5523 * r), (r, 0)\n}\n"
+    << "path xa {\n start (" << -h << ", 0, 0)\n line (" << h << ", 0, 0)\n}\n"
+    << "path za {\n start (0, 0, " << -h << ")\n line (0, 0, " << h << ")\n}\n"
+    << "part a = sweep xa {\n samples 128\n between 40\n up (0, 0, 1)\n cap " << cap << "\n key 0 disc(" << r
+    << ")\n key 1 disc(" << r << ")\n}\n"
+    << "part b = sweep za {\n samples 128\n between 40\n up (0, 1, 0)\n cap " << cap << "\n key 0 disc(" << r
+    << ")\n key 1 disc(" << r << ")\n}\n"
+    << "export " << exportExpr << "\n";
+  return s.str();
+}
+
+std::vector<ExportNode> build(const std::string& src, Diagnostics& d, Quality q = Quality::Final) {
+  Scene s = test::evalString(src, d);
+  EXPECT_FALSE(d.hasErrors()) << d.formatBrief();
+  BuildOptions o;
+  o.quality = q;
+  return buildScene(s, o, d);
+}
+
+TEST(Join, UnionOfCrossingCylindersHasTheSteinmetzVolume) {
+  const double r = 4, h = 12;
+  Diagnostics d;
+  std::vector<ExportNode> out = build(crossing(r, h, "flat", "union(a, b)"), d);
+  ASSERT_EQ(out.size(), 1u) << d.formatBrief();
+  MeshStats st = meshStats(out[0].mesh);
+  EXPECT_TRUE(st.closed());
+  EXPECT_TRUE(st.manifold());
+  EXPECT_EQ(st.components, 1u);
+  // (Equal cylinders with crossing axes touch tangentially at two points of
+  // the intersection curve, so this union has needle faces there: it is not
+  // checked for self-intersection. The blend tests below are.)
+  // V1 + V2 - V∩, with V∩ the Steinmetz solid 16 r^3 / 3.
+  double cyl = kPi * r * r * 2 * h, steinmetz = 16.0 / 3.0 * r * r * r;
+  double want = 2 * cyl - steinmetz;
+  EXPECT_NEAR(st.volume, want, 0.01 * want);
+  // Each face kept its part.
+  std::set<PartId> parts(out[0].mesh.facePart.begin(), out[0].mesh.facePart.end());
+  EXPECT_EQ(parts, (std::set<PartId>{0, 1}));
+  EXPECT_EQ(out[0].mesh.partNames, (std::vector<std::string>{"a", "b"}));
+}
+
+TEST(Join, DifferenceCutsAwayTheSecondSolid) {
+  // A rod of radius 4 cut by a thicker cross bar of radius 5: the rod falls in
+  // two. The part removed is the rod within the bar, integrated numerically.
+  const double r = 4, h = 12, R = 5;
+  std::string src = crossing(r, h, "flat", "difference(a, b)");
+  size_t bpart = src.find("part b = sweep za");
+  src.replace(src.find("key 0 disc(4)", bpart), 13, "key 0 disc(5)");
+  src.replace(src.find("key 1 disc(4)", bpart), 13, "key 1 disc(5)");
+  Diagnostics d;
+  std::vector<ExportNode> out = build(src, d);
+  ASSERT_EQ(out.size(), 1u) << d.formatBrief();
+  MeshStats st = meshStats(out[0].mesh);
+  EXPECT_TRUE(st.closed());
+  EXPECT_TRUE(st.manifold());
+  EXPECT_FALSE(selfIntersects(out[0].mesh));
+  EXPECT_EQ(st.components, 2u);
+  double inside = 0;  // ∫ 2 sqrt(r^2 - y^2) * 2 sqrt(R^2 - y^2) dy over |y| < r
+  const int n = 20000;
+  for (int i = 0; i < n; ++i) {
+    double y = -r + 2 * r * (i + 0.5) / n;
+    inside += 4 * std::sqrt(r * r - y * y) * std::sqrt(R * R - y * y) * (2 * r / n);
+  }
+  double want = kPi * r * r * 2 * h - inside;
+  EXPECT_NEAR(st.volume, want, 0.01 * want);
+}
+
+TEST(Join, BlendRemovesTheCreaseAndKeepsTheSolidSound) {
+  Diagnostics d;
+  std::vector<ExportNode> out =
+      build(crossing(4, 12, "round", "union(a, b)\nexport blend(a, b, radius: 1 mm)\nexport blend(a, b, radius: 3 mm)"), d);
+  ASSERT_EQ(out.size(), 3u) << d.formatBrief();
+  DihedralStats plain = dihedralStats(out[0].mesh), soft = dihedralStats(out[1].mesh);
+  EXPECT_GT(plain.max, 80);  // the seam of two cylinders at right angles
+  EXPECT_LE(soft.max, 25);
+  for (size_t i = 1; i < 3; ++i) {
+    MeshStats st = meshStats(out[i].mesh);
+    EXPECT_TRUE(st.closed());
+    EXPECT_TRUE(st.manifold());
+    EXPECT_FALSE(selfIntersects(out[i].mesh));
+  }
+  // A larger radius fills more of the corner: a wider, softer fillet.
+  double v0 = meshStats(out[0].mesh).volume, v1 = meshStats(out[1].mesh).volume, v3 = meshStats(out[2].mesh).volume;
+  EXPECT_GT(v1, v0);
+  EXPECT_GT(v3, v1 + 5);
+}
+
+TEST(Join, BlendLeavesTheSurfaceOutsideItsBandUntouched) {
+  Diagnostics d;
+  Scene s = test::evalString(crossing(4, 12, "round", "union(a, b)"), d);
+  std::vector<PartMesh> parts = sweepAll(s, SweepOptions{}, d);
+  ASSERT_EQ(parts.size(), 2u);
+  Mesh joined;
+  std::vector<SeamSegment> seam;
+  std::string err;
+  ASSERT_TRUE(unionSolids(parts[0].mesh, parts[1].mesh, joined, seam, err)) << err;
+  ASSERT_FALSE(seam.empty());
+  Mesh blended = joined;
+  BlendOptions bo;
+  bo.radius = 2;
+  ASSERT_EQ(blendSeam(blended, seam, bo, err), BlendStatus::Ok) << err;
+  auto seamDistance = [&](const Vec3& p) {
+    double best = 1e300;
+    for (const SeamSegment& sg : seam) {
+      Vec3 ab = sg[1] - sg[0];
+      double t = std::clamp(glm::dot(p - sg[0], ab) / std::max(glm::dot(ab, ab), 1e-300), 0.0, 1.0);
+      best = std::min(best, glm::length(p - (sg[0] + t * ab)));
+    }
+    return best;
+  };
+  std::set<std::array<double, 3>> before;
+  for (const Vec3& p : joined.positions) before.insert({p.x, p.y, p.z});
+  size_t outside = 0;
+  for (const Vec3& p : blended.positions) {
+    if (seamDistance(p) < bo.radius + 1.0) continue;  // the band and the faces that touch it
+    ++outside;
+    EXPECT_TRUE(before.count({p.x, p.y, p.z})) << "moved: " << p.x << " " << p.y << " " << p.z;
+  }
+  EXPECT_GT(outside, 1000u);
+}
+
+TEST(Join, PartsThatDoNotTouchAreAnError) {
+  std::string src = crossing(4, 12, "round", "x") +
+                    "part far = translate(b, (40, 0, 0))\nexport union(a, far)\n";
+  src.replace(src.find("export x\n"), 9, "");
+  Diagnostics d;
+  Scene s = test::evalString(src, d);
+  ASSERT_FALSE(d.hasErrors()) << d.formatBrief();
+  buildScene(s, BuildOptions{}, d);
+  ASSERT_TRUE(d.hasErrors());
+  EXPECT_EQ(d.all()[0].message, "part 'far' does not touch the parts joined before it");
+  size_t line = 1 + static_cast<size_t>(std::count(src.begin(), src.begin() + static_cast<long>(src.find("part far")), '\n'));
+  EXPECT_EQ(d.all()[0].range.begin.line, line);  // the statement that made 'far'
+}
+
+TEST(Join, ABadInputIsReportedAtItsStatementWithTheCrimpAsCause) {
+  std::string src = R"(path bend {
+  start (0, 0, 0)
+  curve (10, 0, 0), (10, 0, 0), (10, 10, 0)
+}
+section big {
+  start (8, 0)
+  curve (8, 4), (-8, 4), (-8, 0)
+  curve (-8, -4), (8, -4), (8, 0)
+}
+part tight = sweep bend {
+  up (0, 0, 1)
+  key 0 big
+  key 1 big
+}
+path straight {
+  start (0, 0, -5)
+  line (0, 0, 5)
+}
+part post = sweep straight {
+  key 0 big
+  key 1 big
+}
+export union(post, tight)
+)";
+  Diagnostics d;
+  Scene s = test::evalString(src, d);
+  ASSERT_FALSE(d.hasErrors());
+  buildScene(s, BuildOptions{}, d);
+  ASSERT_TRUE(d.hasErrors());
+  std::string brief = d.formatBrief();
+  EXPECT_NE(brief.find("12:3: warning: part 'tight' crimps near this key"), std::string::npos) << brief;
+  EXPECT_NE(brief.find("10:1: error: part 'tight' cannot be joined: it is self-intersecting"), std::string::npos)
+      << brief;
+  EXPECT_NE(brief.find("hint: it crimps (see the warning above)"), std::string::npos) << brief;
+  EXPECT_NE(brief.find("23:8: note: joined here"), std::string::npos) << brief;
+}
+
+TEST(Join, TooLargeARadiusIsADiagnosticAtTheBlend) {
+  Diagnostics d;
+  Scene s = test::evalString(crossing(4, 12, "round", "blend(a, b, radius: 40 mm)"), d);
+  ASSERT_FALSE(d.hasErrors());
+  std::vector<ExportNode> out = buildScene(s, BuildOptions{}, d);
+  EXPECT_TRUE(out.empty());
+  ASSERT_TRUE(d.hasErrors());
+  EXPECT_NE(d.all()[0].message.find("cannot blend with radius 40 mm"), std::string::npos) << d.formatBrief();
+  EXPECT_EQ(d.all()[0].hint, "use a smaller radius");
+}
+
+TEST(Join, PreviewSkipsFairingAndSubdivision) {
+  Diagnostics d;
+  std::vector<ExportNode> fin = build(crossing(4, 12, "round", "smooth(blend(a, b, radius: 2 mm), level: 1)"), d);
+  std::vector<ExportNode> pre =
+      build(crossing(4, 12, "round", "smooth(blend(a, b, radius: 2 mm), level: 1)"), d, Quality::Preview);
+  ASSERT_EQ(fin.size(), 1u);
+  ASSERT_EQ(pre.size(), 1u);
+  EXPECT_GT(dihedralStats(pre[0].mesh).max, 80);  // a plain union
+  EXPECT_LT(dihedralStats(fin[0].mesh).max, 25);
+  EXPECT_GT(fin[0].mesh.faceCount(), 2 * pre[0].mesh.faceCount());
+}
+
+Mesh cube() {
+  Mesh m;
+  for (int i = 0; i < 8; ++i) m.positions.emplace_back(i & 1 ? 1 : -1, i & 2 ? 1 : -1, i & 4 ? 1 : -1);
+  int f[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (auto& q : f) {
+    m.faceSizes.push_back(4);
+    m.faceVerts.insert(m.faceVerts.end(), q, q + 4);
+    m.facePart.push_back(0);
+  }
+  m.partNames = {"cube"};
+  return m;
+}
+
+TEST(Smooth, KeepsClosednessAndConvergesToTheLimitSurface) {
+  Mesh c = cube();
+  ASSERT_TRUE(meshStats(c).closed());
+  ASSERT_GT(meshStats(c).volume, 0);
+  std::vector<double> vols;
+  for (int level = 1; level <= 4; ++level) {
+    Mesh out;
+    std::string err;
+    SmoothOptions o;
+    o.level = level;
+    ASSERT_TRUE(smoothMesh(c, o, out, err)) << err;
+    MeshStats st = meshStats(out);
+    EXPECT_TRUE(st.closed()) << level;
+    EXPECT_TRUE(st.manifold()) << level;
+    EXPECT_EQ(out.faceCount(), 6u << (2 * level));
+    ASSERT_EQ(out.normals.size(), out.positions.size());
+    for (size_t i = 0; i < out.positions.size(); ++i) {
+      EXPECT_NEAR(glm::length(out.normals[i]), 1, 1e-9);
+      EXPECT_GT(glm::dot(out.normals[i], out.positions[i]), 0) << "limit normals point out";
+    }
+    vols.push_back(st.volume);
+  }
+  // Every level's points lie on one limit surface: the polyhedra converge.
+  for (size_t i = 2; i < vols.size(); ++i)
+    EXPECT_LT(std::fabs(vols[i] - vols[i - 1]), 0.5 * std::fabs(vols[i - 1] - vols[i - 2]));
+  // Loop for triangles.
+  Mesh t = triangulated(c), out;
+  std::string err;
+  ASSERT_TRUE(smoothMesh(t, SmoothOptions{}, out, err)) << err;
+  EXPECT_EQ(out.faceSizes[0], 3);
+  EXPECT_TRUE(meshStats(out).closed());
+}
+
+TEST(Build, EveryModelBuildsToOneClosedManifoldMesh) {
+  namespace fs = std::filesystem;
+  int built = 0;
+  for (const auto& e : fs::recursive_directory_iterator(fs::path(PINNA_SOURCE_DIR) / "models")) {
+    if (e.path().extension() != ".ear") continue;
+    Diagnostics d;
+    EvalOptions opts;
+    Scene s = evaluateFile(e.path().string(), opts, d);
+    ASSERT_FALSE(d.hasErrors()) << e.path() << "\n" << d.formatBrief();
+    std::vector<ExportNode> nodes = buildScene(s, BuildOptions{}, d);
+    ASSERT_FALSE(d.hasErrors()) << e.path() << "\n" << d.formatBrief();
+    ASSERT_EQ(nodes.size(), 1u) << e.path();
+    MeshStats st = meshStats(nodes[0].mesh);
+    EXPECT_TRUE(st.closed()) << e.path();
+    EXPECT_TRUE(st.manifold()) << e.path();
+    EXPECT_EQ(st.components, 1u) << e.path();
+    EXPECT_GT(st.volume, 0) << e.path();
+    EXPECT_FALSE(selfIntersects(nodes[0].mesh)) << e.path();
+    ++built;
+  }
+  EXPECT_GE(built, 1);
+}
+
+}  // namespace
+}  // namespace pinna
