@@ -11,14 +11,15 @@
 
 namespace pinna {
 
-enum class View { Lateral, Medial, Front, Top, ThreeQuarter };
+enum class View { Lateral, Medial, Front, Top, ThreeQuarter, Back };
 
 struct RenderOptions {
   View view = View::Lateral;
   int width = 800, height = 800;  // pixels, 16 to 4096
 };
 
-/// Parses "lateral", "medial", "front", "top" or "three-quarter".
+/// Parses "lateral", "medial", "front", "top", "three-quarter" or "back" (from
+/// behind the ear and outside the head, to see the back of the pinna).
 bool viewFromName(const std::string& name, View& view);
 
 /// Renders `mesh` to PNG bytes. False (with `error`) on failure.

@@ -73,7 +73,7 @@ std::vector<Frame> sweepFrames(const BezierChain<Vec3>& path, const std::vector<
 
 struct SweepOptions {
   bool strict = false;      // crimping is an error, not a warning
-  int roundCapRings = 6;    // rings that close a `round` cap, apex excluded
+  int roundCapRings = 8;    // rings that close a `round` cap, apex excluded
 };
 
 /// One swept part, ready to export.

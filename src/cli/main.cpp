@@ -166,7 +166,7 @@ int runBuild(const Args& a) {
 int runRender(const Args& a) {
   pinna::RenderOptions ro;
   if (!pinna::viewFromName(a.view, ro.view)) {
-    std::cerr << "pinna: error: unknown view '" << a.view << "': use lateral, medial, front, top or three-quarter\n";
+    std::cerr << "pinna: error: unknown view '" << a.view << "': use lateral, medial, front, top, three-quarter or back\n";
     return kExitUsage;
   }
   if (std::sscanf(a.size.c_str(), "%dx%d", &ro.width, &ro.height) != 2) {
@@ -231,7 +231,7 @@ int main(int argc, char** argv) {
     CLI::App* cmdRender = app.add_subcommand("render", "render a preview picture of a script or a .glb/.gltf");
     cmdRender->add_option("file", render.file, "the .ear script or glTF file")->required();
     cmdRender->add_option("-o,--output", render.out, "output .png")->required();
-    cmdRender->add_option("--view", render.view, "lateral, medial, front, top or three-quarter");
+    cmdRender->add_option("--view", render.view, "lateral, medial, front, top, three-quarter or back");
     cmdRender->add_option("--size", render.size, "picture size WIDTHxHEIGHT (default 800x800)");
     cmdRender->add_option("-D", render.defines, "override a param: -D name=value")->allow_extra_args(false);
     cmdRender->add_option("--quality", render.quality, "final (default) or preview, for a script");

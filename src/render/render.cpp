@@ -20,6 +20,7 @@ bool viewFromName(const std::string& name, View& view) {
   else if (name == "front") view = View::Front;
   else if (name == "top") view = View::Top;
   else if (name == "three-quarter") view = View::ThreeQuarter;
+  else if (name == "back") view = View::Back;
   else return false;
   return true;
 }
@@ -37,6 +38,7 @@ void camera(View v, Vec3& toViewer, Vec3& up) {
     case View::Front: toViewer = Vec3(1, 0, 0); break;
     case View::Top: toViewer = Vec3(0, 0, 1), up = Vec3(1, 0, 0); break;
     case View::ThreeQuarter: toViewer = glm::normalize(Vec3(0.55, -0.75, 0.35)); break;
+    case View::Back: toViewer = glm::normalize(Vec3(-0.8, -0.45, 0.25)); break;
   }
 }
 
