@@ -36,6 +36,11 @@ struct Mesh {
 /// shorter diagonal, a larger polygon as a fan).
 Mesh triangulated(const Mesh& m);
 
+/// Puts a mesh in canonical order: vertices sorted by position, each face
+/// rotated to start at its smallest vertex, faces sorted. The same surface
+/// then has the same arrays whatever order a library built it in.
+void canonicalOrder(Mesh& m);
+
 /// Moves every position by `t` (mm); flips the winding when det(t) < 0 so the
 /// faces stay CCW seen from outside.
 Mesh transformed(const Mesh& m, const Mat4& t);

@@ -209,6 +209,23 @@ bool joinSolids(bool difference, const std::vector<const Mesh*>& inputs, Mesh& o
   }
   kernel::fromSurfaceMesh(acc, out);
   out.partNames = names;
+  // CGAL's corefinement visits candidate triangle pairs in an order that can
+  // depend on where its boxes were allocated; the canonical order makes the
+  // output the same whatever that order was.
+  canonicalOrder(out);
+  // The seam too: sort its segments, each from its smaller end.
+  for (SeamSegment& sg : seam) {
+    auto less = [](const Vec3& a, const Vec3& b) {
+      return a.x != b.x ? a.x < b.x : a.y != b.y ? a.y < b.y : a.z < b.z;
+    };
+    if (less(sg[1], sg[0])) std::swap(sg[0], sg[1]);
+  }
+  std::sort(seam.begin(), seam.end(), [](const SeamSegment& a, const SeamSegment& b) {
+    for (int e = 0; e < 2; ++e)
+      for (int k = 0; k < 3; ++k)
+        if (a[e][k] != b[e][k]) return a[e][k] < b[e][k];
+    return false;
+  });
   return true;
 }
 

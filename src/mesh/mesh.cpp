@@ -54,6 +54,54 @@ Mesh triangulated(const Mesh& m) {
   return t;
 }
 
+void canonicalOrder(Mesh& m) {
+  const size_t nv = m.positions.size();
+  std::vector<int32_t> order(nv);
+  std::iota(order.begin(), order.end(), 0);
+  auto lexLess = [&](int32_t a, int32_t b) {
+    const Vec3 &p = m.positions[a], &q = m.positions[b];
+    if (p.x != q.x) return p.x < q.x;
+    if (p.y != q.y) return p.y < q.y;
+    return p.z < q.z;
+  };
+  std::stable_sort(order.begin(), order.end(), lexLess);
+  std::vector<int32_t> newIndex(nv);
+  for (size_t i = 0; i < nv; ++i) newIndex[order[i]] = static_cast<int32_t>(i);
+  std::vector<Vec3> pos(nv), nrm;
+  for (size_t i = 0; i < nv; ++i) pos[i] = m.positions[order[i]];
+  if (m.normals.size() == nv) {
+    nrm.resize(nv);
+    for (size_t i = 0; i < nv; ++i) nrm[i] = m.normals[order[i]];
+  }
+  struct Face {
+    std::vector<int32_t> v;
+    PartId part;
+  };
+  std::vector<Face> faces;
+  faces.reserve(m.faceSizes.size());
+  size_t at = 0;
+  for (size_t f = 0; f < m.faceSizes.size(); ++f) {
+    Face face{{}, m.facePart.empty() ? 0 : m.facePart[f]};
+    for (int i = 0; i < m.faceSizes[f]; ++i) face.v.push_back(newIndex[m.faceVerts[at + i]]);
+    std::rotate(face.v.begin(), std::min_element(face.v.begin(), face.v.end()), face.v.end());
+    faces.push_back(std::move(face));
+    at += static_cast<size_t>(m.faceSizes[f]);
+  }
+  std::stable_sort(faces.begin(), faces.end(), [](const Face& a, const Face& b) {
+    return a.v != b.v ? a.v < b.v : a.part < b.part;
+  });
+  m.positions = std::move(pos);
+  m.normals = std::move(nrm);
+  m.faceSizes.clear();
+  m.faceVerts.clear();
+  m.facePart.clear();
+  for (const Face& f : faces) {
+    m.faceSizes.push_back(static_cast<int32_t>(f.v.size()));
+    m.faceVerts.insert(m.faceVerts.end(), f.v.begin(), f.v.end());
+    m.facePart.push_back(f.part);
+  }
+}
+
 Mesh transformed(const Mesh& m, const Mat4& t) {
   Mesh r = m;
   for (Vec3& p : r.positions) p = Vec3(t * glm::dvec4(p, 1.0));

@@ -2,6 +2,7 @@
 #include <sys/wait.h>
 
 #include <cstdio>
+#include <filesystem>
 
 #include "test_util.hpp"
 
@@ -60,6 +61,18 @@ TEST(Cli, UsageErrorsAndInfo) {
   RunResult h = runPinna("--help");
   EXPECT_EQ(h.status, 0);
   EXPECT_NE(h.out.find("check"), std::string::npos);
+}
+
+TEST(Cli, EveryBadScriptExitsWithStatusOne) {
+  int n = 0;
+  for (const auto& e : std::filesystem::directory_iterator(kSrc + "/tests/bad")) {
+    if (e.path().extension() != ".ear") continue;
+    RunResult r = runPinna("check " + e.path().string());
+    EXPECT_EQ(r.status, 1) << e.path() << "\n" << r.out;
+    EXPECT_NE(r.out.find(": error: "), std::string::npos) << e.path();
+    ++n;
+  }
+  EXPECT_GE(n, 30);
 }
 
 TEST(Cli, MissingFileIsAScriptError) {
