@@ -538,6 +538,28 @@ bool sweepSolid(const Scene& scene, int index, const SweepOptions& opts, Diagnos
   for (size_t r = 0; r + 1 < rings; ++r)
     for (int j = 0; j < n; ++j) quad(vid(r, j), vid(r, j + 1), vid(r + 1, j + 1), vid(r + 1, j));
 
+  // Adds a ring of cap points (point(j) for j in 0..n-1) and stitches it to the
+  // ring starting at `prevBase`, outward at either end; returns its base.
+  auto capRing = [&](int32_t prevBase, bool atStart, const std::function<Vec3(int)>& point) {
+    int32_t base = static_cast<int32_t>(m.positions.size());
+    for (int j = 0; j < n; ++j) m.positions.push_back(point(j));
+    for (int j = 0; j < n; ++j) {
+      int32_t a = prevBase + j, b = prevBase + (j + 1) % n, cc = base + (j + 1) % n, d = base + j;
+      if (atStart) quad(d, cc, b, a);
+      else quad(a, b, cc, d);
+    }
+    return base;
+  };
+  // Closes the ring at `base` with a fan to one more point.
+  auto capFan = [&](int32_t base, bool atStart, const Vec3& centre) {
+    int32_t c = static_cast<int32_t>(m.positions.size());
+    m.positions.push_back(centre);
+    for (int j = 0; j < n; ++j) {
+      if (atStart) tri(c, base + (j + 1) % n, base + j);
+      else tri(base + j, base + (j + 1) % n, c);
+    }
+  };
+
   // Caps.
   auto capEnd = [&](bool atStart) {
     CapStyle style = atStart ? sw.settings.capStart : sw.settings.capEnd;
@@ -562,18 +584,11 @@ bool sweepSolid(const Scene& scene, int index, const SweepOptions& opts, Diagnos
       int32_t prevBase = topBase;
       for (int i = 1; i <= kr; ++i) {
         double phi = (kPi / 2) * i / kr;
-        int32_t base = static_cast<int32_t>(m.positions.size());
-        for (int j = 0; j < n; ++j) {
+        prevBase = capRing(prevBase, atStart, [&](int j) {
           Vec2 q = local[ring][static_cast<size_t>(j)] + inward[static_cast<size_t>(j)] * (rim * (1 - std::cos(phi)));
           if (i == kr) top[static_cast<size_t>(j)] = q;
-          m.positions.push_back(f.p + q.x * f.n + q.y * f.b + dir * (rim * std::sin(phi)));
-        }
-        for (int j = 0; j < n; ++j) {
-          int32_t a = prevBase + j, b = prevBase + (j + 1) % n, cc = base + (j + 1) % n, d = base + j;
-          if (atStart) quad(d, cc, b, a);
-          else quad(a, b, cc, d);
-        }
-        prevBase = base;
+          return f.p + q.x * f.n + q.y * f.b + dir * (rim * std::sin(phi));
+        });
       }
       topBase = prevBase;
       lift = dir * rim;
@@ -594,24 +609,12 @@ bool sweepSolid(const Scene& scene, int index, const SweepOptions& opts, Diagnos
       int32_t prevBase = topBase;
       for (int i = 1; i < kr; ++i) {
         double scaleDown = 1.0 - double(i) / kr;
-        int32_t base = static_cast<int32_t>(m.positions.size());
-        for (int j = 0; j < n; ++j) {
+        prevBase = capRing(prevBase, atStart, [&](int j) {
           Vec2 q = c + (top[static_cast<size_t>(j)] - c) * scaleDown;
-          m.positions.push_back(f.p + q.x * f.n + q.y * f.b + lift);
-        }
-        for (int j = 0; j < n; ++j) {
-          int32_t a = prevBase + j, b = prevBase + (j + 1) % n, cc = base + (j + 1) % n, d = base + j;
-          if (atStart) quad(d, cc, b, a);
-          else quad(a, b, cc, d);
-        }
-        prevBase = base;
+          return f.p + q.x * f.n + q.y * f.b + lift;
+        });
       }
-      int32_t centre = static_cast<int32_t>(m.positions.size());
-      m.positions.push_back(f.p + c.x * f.n + c.y * f.b + lift);
-      for (int j = 0; j < n; ++j) {
-        if (atStart) tri(centre, prevBase + (j + 1) % n, prevBase + j);
-        else tri(prevBase + j, prevBase + (j + 1) % n, centre);
-      }
+      capFan(prevBase, atStart, f.p + c.x * f.n + c.y * f.b + lift);
       return true;
     }
     if (style == CapStyle::Flat) {
@@ -640,24 +643,12 @@ bool sweepSolid(const Scene& scene, int index, const SweepOptions& opts, Diagnos
     int32_t prevBase = static_cast<int32_t>(ring * static_cast<size_t>(n));
     for (int i = 1; i <= kr; ++i) {
       double phi = (kPi / 2) * i / (kr + 1);
-      int32_t base = static_cast<int32_t>(m.positions.size());
-      for (int j = 0; j < n; ++j) {
+      prevBase = capRing(prevBase, atStart, [&](int j) {
         Vec2 q = c + (local[ring][static_cast<size_t>(j)] - c) * std::cos(phi);
-        m.positions.push_back(f.p + q.x * f.n + q.y * f.b + dir * (radius * std::sin(phi)));
-      }
-      for (int j = 0; j < n; ++j) {
-        int32_t a = prevBase + j, b = prevBase + (j + 1) % n, cc = base + (j + 1) % n, d = base + j;
-        if (atStart) quad(d, cc, b, a);
-        else quad(a, b, cc, d);
-      }
-      prevBase = base;
+        return f.p + q.x * f.n + q.y * f.b + dir * (radius * std::sin(phi));
+      });
     }
-    int32_t apex = static_cast<int32_t>(m.positions.size());
-    m.positions.push_back(f.p + c.x * f.n + c.y * f.b + dir * radius);
-    for (int j = 0; j < n; ++j) {
-      if (atStart) tri(apex, prevBase + (j + 1) % n, prevBase + j);
-      else tri(prevBase + j, prevBase + (j + 1) % n, apex);
-    }
+    capFan(prevBase, atStart, f.p + c.x * f.n + c.y * f.b + dir * radius);
     return true;
   };
   return capEnd(true) && capEnd(false);

@@ -153,21 +153,7 @@ TEST(Join, PartsThatDoNotTouchAreAnError) {
 }
 
 TEST(Join, ABadInputIsReportedAtItsStatementWithTheCrimpAsCause) {
-  std::string src = R"(path bend {
-  start (0, 0, 0)
-  curve (10, 0, 0), (10, 0, 0), (10, 10, 0)
-}
-section big {
-  start (8, 0)
-  curve (8, 4), (-8, 4), (-8, 0)
-  curve (-8, -4), (8, -4), (8, 0)
-}
-part tight = sweep bend {
-  up (0, 0, 1)
-  key 0 big
-  key 1 big
-}
-path straight {
+  std::string src = std::string(test::kTightBend) + R"(path straight {
   start (0, 0, -5)
   line (0, 0, 5)
 }

@@ -282,21 +282,7 @@ TEST(Sweep, TorusVolumeWithinHalfAPercent) {
 }
 
 TEST(Sweep, TightSweepIsReportedAsCrimped) {
-  std::string src = R"(path bend {
-  start (0, 0, 0)
-  curve (10, 0, 0), (10, 0, 0), (10, 10, 0)
-}
-section big {
-  start (8, 0)
-  curve (8, 4), (-8, 4), (-8, 0)
-  curve (-8, -4), (8, -4), (8, 0)
-}
-part tight = sweep bend {
-  up (0, 0, 1)
-  key 0 big
-  key 1 big
-}
-)";
+  std::string src = test::kTightBend;
   Scene s = sceneOf(src);
   PartMesh pm;
   Diagnostics d;

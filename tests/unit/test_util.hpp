@@ -73,4 +73,22 @@ section s {
 }
 )";
 
+/// A sweep bent tighter than its section (it crimps): part `tight`, whose
+/// first key is on line 12.
+inline const char* kTightBend = R"(path bend {
+  start (0, 0, 0)
+  curve (10, 0, 0), (10, 0, 0), (10, 10, 0)
+}
+section big {
+  start (8, 0)
+  curve (8, 4), (-8, 4), (-8, 0)
+  curve (-8, -4), (8, -4), (8, 0)
+}
+part tight = sweep bend {
+  up (0, 0, 1)
+  key 0 big
+  key 1 big
+}
+)";
+
 }  // namespace pinna::test
