@@ -8,6 +8,7 @@
 #include <CGAL/Polygon_mesh_processing/remesh.h>
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
 
+#include <cmath>
 #include <cstdio>
 #include <iterator>
 #include <set>
@@ -42,6 +43,52 @@ void restoreParts(SurfaceMesh& sm, const SurfaceMesh& before) {
     K::Point_3 c = CGAL::centroid(sm.point(sm.target(sm.halfedge(f))), sm.point(sm.target(sm.next(sm.halfedge(f)))),
                                   sm.point(sm.source(sm.halfedge(f))));
     part[f] = oldPart[tree.closest_point_and_primitive(c).second];
+  }
+}
+
+// Fairing can leave a few tiny folds where seams meet closely. Each vertex of
+// a face folded by more than 60 degrees against a neighbour, and its ring,
+// moves to the mean of its neighbours for a few rounds; only vertices of the
+// faired band move.
+void unfold(SurfaceMesh& sm, const std::set<Vertex>& movable) {
+  auto normal = [&](Face f) {
+    auto h = sm.halfedge(f);
+    const K::Point_3 &a = sm.point(sm.source(h)), &b = sm.point(sm.target(h)), &c = sm.point(sm.target(sm.next(h)));
+    K::Vector_3 n = CGAL::cross_product(b - a, c - a);
+    double l = std::sqrt(n.squared_length());
+    return l > 0 ? n / l : n;
+  };
+  for (int round = 0; round < 3; ++round) {
+    std::set<Vertex> bad;
+    for (SurfaceMesh::Edge_index e : sm.edges()) {
+      auto h = sm.halfedge(e);
+      if (sm.is_border(e)) continue;
+      Face f = sm.face(h), g = sm.face(sm.opposite(h));
+      if (normal(f) * normal(g) > 0.5) continue;  // within 60 degrees
+      for (Face x : {f, g})
+        for (Vertex v : CGAL::vertices_around_face(sm.halfedge(x), sm)) bad.insert(v);
+    }
+    std::set<Vertex> ring = bad;
+    for (Vertex v : bad)
+      for (Vertex w : CGAL::vertices_around_target(sm.halfedge(v), sm)) ring.insert(w);
+    std::vector<Vertex> move;
+    for (Vertex v : ring)
+      if (movable.count(v)) move.push_back(v);
+    if (move.empty()) return;
+    for (int it = 0; it < 10; ++it) {
+      std::vector<K::Point_3> next;
+      next.reserve(move.size());
+      for (Vertex v : move) {
+        double x = 0, y = 0, z = 0;
+        int n = 0;
+        for (Vertex w : CGAL::vertices_around_target(sm.halfedge(v), sm)) {
+          const K::Point_3& p = sm.point(w);
+          x += p.x(), y += p.y(), z += p.z(), ++n;
+        }
+        next.emplace_back(x / n, y / n, z / n);
+      }
+      for (size_t i = 0; i < move.size(); ++i) sm.point(move[i]) = next[i];
+    }
   }
 }
 
@@ -110,6 +157,7 @@ BlendStatus blendSeam(Mesh& mesh, const std::vector<SeamSegment>& seam, const Bl
         error = "fairing found no solution for this band";
         return BlendStatus::Failed;
       }
+      unfold(sm, inside);
     }
   } catch (const std::exception& e) {
     error = std::string("the blend failed: ") + e.what();
