@@ -1,6 +1,5 @@
 // The join stage: union, blend, difference, smooth, and the build of every model.
 #include <cmath>
-#include <filesystem>
 #include <set>
 
 #include "pinna/build.hpp"
@@ -246,25 +245,17 @@ TEST(Smooth, KeepsClosednessAndConvergesToTheLimitSurface) {
 }
 
 TEST(Build, EveryModelBuildsToOneClosedManifoldMesh) {
-  namespace fs = std::filesystem;
-  int built = 0;
-  for (const auto& e : fs::recursive_directory_iterator(fs::path(PINNA_SOURCE_DIR) / "models")) {
-    if (e.path().extension() != ".ear") continue;
-    Diagnostics d;
-    EvalOptions opts;
-    Scene s = evaluateFile(e.path().string(), opts, d);
-    ASSERT_FALSE(d.hasErrors()) << e.path() << "\n" << d.formatBrief();
+  int built = test::forEachModel([](const std::string& path, const Scene& s, Diagnostics& d) {
     std::vector<ExportNode> nodes = buildScene(s, BuildOptions{}, d);
-    ASSERT_FALSE(d.hasErrors()) << e.path() << "\n" << d.formatBrief();
-    ASSERT_EQ(nodes.size(), 1u) << e.path();
+    ASSERT_FALSE(d.hasErrors()) << path << "\n" << d.formatBrief();
+    ASSERT_EQ(nodes.size(), 1u) << path;
     MeshStats st = meshStats(nodes[0].mesh);
-    EXPECT_TRUE(st.closed()) << e.path();
-    EXPECT_TRUE(st.manifold()) << e.path();
-    EXPECT_EQ(st.components, 1u) << e.path();
-    EXPECT_GT(st.volume, 0) << e.path();
-    EXPECT_FALSE(selfIntersects(nodes[0].mesh)) << e.path();
-    ++built;
-  }
+    EXPECT_TRUE(st.closed()) << path;
+    EXPECT_TRUE(st.manifold()) << path;
+    EXPECT_EQ(st.components, 1u) << path;
+    EXPECT_GT(st.volume, 0) << path;
+    EXPECT_FALSE(selfIntersects(nodes[0].mesh)) << path;
+  });
   EXPECT_GE(built, 1);
 }
 

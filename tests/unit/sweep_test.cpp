@@ -1,5 +1,4 @@
 #include <cmath>
-#include <filesystem>
 
 #include "pinna/kernel.hpp"
 #include "pinna/sweep.hpp"
@@ -344,28 +343,22 @@ part k = sweep p {
 }
 
 TEST(Sweep, EveryPartOfEveryModelIsClosedAndManifold) {
-  namespace fs = std::filesystem;
   int checked = 0;
-  for (const auto& e : fs::recursive_directory_iterator(fs::path(PINNA_SOURCE_DIR) / "models")) {
-    if (e.path().extension() != ".ear") continue;
-    Diagnostics d;
-    EvalOptions opts;
-    Scene s = evaluateFile(e.path().string(), opts, d);
-    ASSERT_FALSE(d.hasErrors()) << e.path() << "\n" << d.formatBrief();
+  test::forEachModel([&](const std::string& path, const Scene& s, Diagnostics& d) {
     std::vector<PartMesh> parts = sweepAll(s, SweepOptions{}, d);
-    ASSERT_FALSE(d.hasErrors()) << e.path() << "\n" << d.formatBrief();
-    EXPECT_EQ(d.warningCount(), 0u) << e.path() << "\n" << d.formatBrief();
+    ASSERT_FALSE(d.hasErrors()) << path << "\n" << d.formatBrief();
+    EXPECT_EQ(d.warningCount(), 0u) << path << "\n" << d.formatBrief();
     for (const PartMesh& pm : parts) {
       MeshStats st = meshStats(pm.mesh);
-      EXPECT_TRUE(st.closed()) << e.path() << " " << pm.name;
-      EXPECT_TRUE(st.manifold()) << e.path() << " " << pm.name;
+      EXPECT_TRUE(st.closed()) << path << " " << pm.name;
+      EXPECT_TRUE(st.manifold()) << path << " " << pm.name;
       EXPECT_EQ(st.components, 1u) << pm.name;
       EXPECT_GT(st.volume, 0) << pm.name << " is inside out";
       EXPECT_FALSE(pm.crimped) << pm.name;
-      EXPECT_FALSE(selfIntersects(pm.mesh)) << e.path() << " " << pm.name;
+      EXPECT_FALSE(selfIntersects(pm.mesh)) << path << " " << pm.name;
       ++checked;
     }
-  }
+  });
   EXPECT_GE(checked, 9);
 }
 

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -72,6 +73,25 @@ section s {
   curve (-1, -1), (1, -1), (1, 0)
 }
 )";
+
+/// Evaluates every script under models/ (it must evaluate without error) and
+/// calls check(path, scene, diags) for each; returns how many there were.
+template <typename Check>
+int forEachModel(Check check) {
+  namespace fs = std::filesystem;
+  int n = 0;
+  for (const auto& e : fs::recursive_directory_iterator(fs::path(PINNA_SOURCE_DIR) / "models")) {
+    if (e.path().extension() != ".ear") continue;
+    Diagnostics d;
+    EvalOptions opts;
+    Scene s = evaluateFile(e.path().string(), opts, d);
+    EXPECT_FALSE(d.hasErrors()) << e.path() << "\n" << d.formatBrief();
+    if (d.hasErrors()) continue;
+    check(e.path().string(), s, d);
+    ++n;
+  }
+  return n;
+}
 
 /// A sweep bent tighter than its section (it crimps): part `tight`, whose
 /// first key is on line 12.
