@@ -259,5 +259,28 @@ TEST(Build, EveryModelBuildsToOneClosedManifoldMesh) {
   EXPECT_GE(built, 1);
 }
 
+TEST(Build, TheLeftEarIsTheMirroredRightEar) {
+  auto buildFile = [](const std::string& name) {
+    Diagnostics d;
+    EvalOptions opts;
+    Scene s = evaluateFile(std::string(PINNA_SOURCE_DIR) + "/models/" + name, opts, d);
+    std::vector<ExportNode> nodes = buildScene(s, BuildOptions{}, d);
+    EXPECT_FALSE(d.hasErrors()) << name << "\n" << d.formatBrief();
+    return nodes.empty() ? Mesh{} : nodes[0].mesh;
+  };
+  Mesh right = buildFile("ear.ear"), left = buildFile("ear-left.ear");
+  MeshStats r = meshStats(right), l = meshStats(left);
+  ASSERT_TRUE(l.closed());
+  EXPECT_GT(l.volume, 0);  // outward after the mirror
+  EXPECT_NEAR(l.volume, r.volume, 1e-6 * r.volume);
+  EXPECT_NEAR(l.min.y, -r.max.y, 1e-9);
+  EXPECT_NEAR(l.max.y, -r.min.y, 1e-9);
+  EXPECT_NEAR(l.min.x, r.min.x, 1e-9);
+  EXPECT_NEAR(l.max.z, r.max.z, 1e-9);
+  // The right ear stands out toward -y, the left toward +y, from the head at y > 0 / y < 0.
+  EXPECT_LT(r.min.y, -10);
+  EXPECT_GT(l.max.y, 10);
+}
+
 }  // namespace
 }  // namespace pinna
