@@ -13,6 +13,8 @@ namespace pinna {
 
 enum class View { Lateral, Medial, Front, Top, ThreeQuarter, Back };
 
+constexpr int kMinRenderSize = 16, kMaxRenderSize = 4096;  // pixels, per side
+
 struct RenderOptions {
   View view = View::Lateral;
   int width = 800, height = 800;  // pixels, 16 to 4096

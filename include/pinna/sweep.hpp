@@ -19,9 +19,8 @@ namespace pinna {
 
 // ---- Bezier chains -----------------------------------------------------------
 
-/// Curvature (1/mm) of a 3D or 2D chain at (seg, u).
+/// Curvature (1/mm) of a 3D chain at (seg, u).
 double curvature(const BezierChain<Vec3>& c, int seg, double u);
-double curvature(const BezierChain<Vec2>& c, int seg, double u);
 
 /// Arc length of a chain by 8-point Gauss-Legendre quadrature on 16 pieces
 /// per segment (exact for the polynomial speed to ~1e-10 relative on smooth

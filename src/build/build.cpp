@@ -19,15 +19,18 @@ double msSince(Clock::time_point t) { return std::chrono::duration<double, std::
 
 struct Built {
   Mesh mesh;
-  std::vector<SeamSegment> seam;  // seams made by joins inside this solid
   bool crimped = false;
   bool joined = false;            // made by a join (not a user-made sweep)
 };
 
 class Builder {
  public:
-  Builder(const Scene& s, const BuildOptions& o, Diagnostics& d, BuildTimings& t)
-      : scene_(s), opts_(o), diags_(d), t_(t) {}
+  Builder(const Scene& s, const BuildOptions& o, Diagnostics& d, BuildTimings& t, const std::vector<int>& roots)
+      : scene_(s), opts_(o), diags_(d), t_(t), uses_(s.solids.size(), 0) {
+    for (const Solid& solid : s.solids)
+      for (int in : solid.inputs) ++uses_[static_cast<size_t>(in)];
+    for (int r : roots) ++uses_[static_cast<size_t>(r)];
+  }
 
   bool build(int index, Built& out) {
     auto it = memo_.find(index);
@@ -44,7 +47,8 @@ class Builder {
     } catch (const std::exception& e) {
       error(s, std::string("internal error while building this part: ") + e.what());
     }
-    if (ok) memo_[index] = out;
+    // Keep a copy only of what is used again: meshes are large.
+    if (ok && uses_[static_cast<size_t>(index)] > 1) memo_[index] = out;
     return ok;
   }
 
@@ -74,8 +78,6 @@ class Builder {
       case Solid::Kind::Transform: {
         if (!build(s.inputs[0], out)) return false;
         out.mesh = transformed(out.mesh, s.matrix);
-        for (SeamSegment& seg : out.seam)
-          for (Vec3& p : seg) p = Vec3(s.matrix * glm::dvec4(p, 1.0));
         return true;
       }
       case Solid::Kind::Union:
@@ -96,7 +98,6 @@ class Builder {
           return false;
         }
         out.mesh = std::move(smoothed);
-        out.seam.clear();
         return true;
       }
     }
@@ -156,17 +157,15 @@ class Builder {
         return false;
       }
     }
-    for (const Built& b : inputs) acc.seam.insert(acc.seam.end(), b.seam.begin(), b.seam.end());
-    acc.seam.insert(acc.seam.end(), ownSeam.begin(), ownSeam.end());
     acc.joined = true;
     bool rounds = s.kind == Solid::Kind::Blend || (s.kind == Solid::Kind::Difference && s.radius > 0);
     if (rounds && opts_.quality == Quality::Final) {
-      auto t0 = Clock::now();
+      auto tBlend = Clock::now();
       BlendOptions bo;
       bo.radius = s.radius;
       std::string err;
       BlendStatus st = blendSeam(acc.mesh, ownSeam, bo, err);
-      t_.blend += msSince(t0);
+      t_.blend += msSince(tBlend);
       if (st != BlendStatus::Ok) {
         std::string hint = st == BlendStatus::TooWide ? "use a smaller radius" : "";
         error(s, std::string("cannot ") + (s.kind == Solid::Kind::Blend ? "blend" : "round the cut") + " with radius " +
@@ -189,6 +188,7 @@ class Builder {
   const BuildOptions& opts_;
   Diagnostics& diags_;
   BuildTimings& t_;
+  std::vector<int> uses_;  // how many joins, transforms and exports use each solid
   std::map<int, Built> memo_;
 };
 
@@ -196,11 +196,11 @@ class Builder {
 
 std::vector<ExportNode> buildScene(const Scene& scene, const BuildOptions& opts, Diagnostics& diags,
                                    BuildTimings* timings) {
-  BuildTimings local;
-  Builder b(scene, opts, diags, timings ? *timings : local);
   std::vector<int> roots;
   for (const Export& e : scene.exports) roots.push_back(e.solid);
   if (roots.empty()) roots = scene.parts;
+  BuildTimings local;
+  Builder b(scene, opts, diags, timings ? *timings : local, roots);
   std::vector<ExportNode> nodes;
   std::map<std::string, int> seen;
   for (int r : roots) {

@@ -78,14 +78,22 @@ bool qualityFromName(const std::string& name, pinna::Quality& q) {
   return true;
 }
 
-// Evaluates and builds a script; false (after reporting) on errors.
-bool buildFile(const Args& a, pinna::Diagnostics& diags, std::vector<pinna::ExportNode>& nodes, double& tEval,
-               pinna::BuildTimings& t) {
-  pinna::EvalOptions opts;
-  collectDefines(a.defines, opts);
-  pinna::BuildOptions bo;
+// Reads the options a build takes from the command line; false (after
+// saying why) on a usage error.
+bool buildArgs(const Args& a, pinna::EvalOptions& opts, pinna::BuildOptions& bo) {
+  if (!collectDefines(a.defines, opts)) return false;
+  if (!qualityFromName(a.quality, bo.quality)) {
+    std::cerr << "pinna: error: unknown quality '" << a.quality << "': use preview or final\n";
+    return false;
+  }
   bo.strict = a.strict;
-  qualityFromName(a.quality, bo.quality);
+  return true;
+}
+
+// Evaluates and builds a script; false (after reporting) on errors.
+bool buildFile(const Args& a, const pinna::EvalOptions& opts, const pinna::BuildOptions& bo,
+               pinna::Diagnostics& diags, std::vector<pinna::ExportNode>& nodes, double& tEval,
+               pinna::BuildTimings& t) {
   auto t0 = Clock::now();
   pinna::Scene scene = pinna::evaluateFile(a.file, opts, diags);
   tEval = msSince(t0);
@@ -100,17 +108,6 @@ bool buildFile(const Args& a, pinna::Diagnostics& diags, std::vector<pinna::Expo
   return true;
 }
 
-bool checkBuildArgs(const Args& a) {
-  pinna::EvalOptions probe;
-  pinna::Quality q;
-  if (!collectDefines(a.defines, probe)) return false;
-  if (!qualityFromName(a.quality, q)) {
-    std::cerr << "pinna: error: unknown quality '" << a.quality << "': use preview or final\n";
-    return false;
-  }
-  return true;
-}
-
 int runBuild(const Args& a) {
   pinna::Format format;
   if (!pinna::formatFromPath(a.out, format)) {
@@ -118,13 +115,15 @@ int runBuild(const Args& a) {
               << "': use .glb, .gltf, .stl, .obj or .ply\n";
     return kExitUsage;
   }
-  if (!checkBuildArgs(a)) return kExitUsage;
+  pinna::EvalOptions opts;
+  pinna::BuildOptions bo;
+  if (!buildArgs(a, opts, bo)) return kExitUsage;
   auto start = Clock::now();
   pinna::Diagnostics diags;
   pinna::ExportModel model;
   double tEval = 0;
   pinna::BuildTimings t;
-  if (!buildFile(a, diags, model.nodes, tEval, t)) return failed(diags, a);
+  if (!buildFile(a, opts, bo, diags, model.nodes, tEval, t)) return failed(diags, a);
   auto t2 = Clock::now();
   std::string bytes = pinna::encodeModel(model, format);
   double tEncode = msSince(t2);
@@ -169,8 +168,9 @@ int runRender(const Args& a) {
     std::cerr << "pinna: error: unknown view '" << a.view << "': use lateral, medial, front, top, three-quarter or back\n";
     return kExitUsage;
   }
-  if (std::sscanf(a.size.c_str(), "%dx%d", &ro.width, &ro.height) != 2) {
-    std::cerr << "pinna: error: --size expects WIDTHxHEIGHT, got '" << a.size << "'\n";
+  if (std::sscanf(a.size.c_str(), "%dx%d", &ro.width, &ro.height) != 2 || ro.width < pinna::kMinRenderSize ||
+      ro.height < pinna::kMinRenderSize || ro.width > pinna::kMaxRenderSize || ro.height > pinna::kMaxRenderSize) {
+    std::cerr << "pinna: error: --size expects WIDTHxHEIGHT from " << pinna::kMinRenderSize << " to " << pinna::kMaxRenderSize << ", got '" << a.size << "'\n";
     return kExitUsage;
   }
   pinna::Mesh mesh;
@@ -183,18 +183,20 @@ int runRender(const Args& a) {
       return kExitScript;
     }
   } else {
-    if (!checkBuildArgs(a)) return kExitUsage;
+    pinna::EvalOptions opts;
+    pinna::BuildOptions bo;
+    if (!buildArgs(a, opts, bo)) return kExitUsage;
     std::vector<pinna::ExportNode> nodes;
     double tEval = 0;
     pinna::BuildTimings t;
-    if (!buildFile(a, diags, nodes, tEval, t)) return failed(diags, a);
+    if (!buildFile(a, opts, bo, diags, nodes, tEval, t)) return failed(diags, a);
     for (const pinna::ExportNode& n : nodes) mesh.append(n.mesh);
     report(diags, a);
   }
   std::string png, err;
   if (!pinna::renderPng(mesh, ro, png, err)) {
     std::cerr << "pinna: error: cannot render: " << err << "\n";
-    return err.find("size") != std::string::npos ? kExitUsage : kExitInternal;
+    return kExitInternal;
   }
   if (!pinna::writeFileAtomic(a.out, png, err)) {
     std::cerr << "pinna: error: cannot write '" << a.out << "': " << err << "\n";

@@ -208,8 +208,7 @@ class Evaluator {
     const SourceRange* first = nullptr;
     if (it != globals_.end()) first = &it->second.range;
     auto rit = rules_.find(name);
-    if (rit != rules_.end() && rit->second->nameRange.begin.line != r.begin.line) first = &rit->second->nameRange;
-    if (rit != rules_.end() && rit->second->nameRange.file != r.file) first = &rit->second->nameRange;
+    if (!first && rit != rules_.end()) first = &rit->second->nameRange;
     if (first) {
       Diagnostic& e = diags_.error(r, "'" + name + "' is already declared");
       e.notes.push_back({Diagnostic::Severity::Note, *first, "first declared here", {}, {}});
@@ -1261,7 +1260,6 @@ class Evaluator {
       }
       return point3(v, x->range, out);
     };
-    bool ok = true;
     for (const CurveCmd& c : body.cmds) {
       if (diags_.full()) return false;
       if (c.kind != CurveCmd::Kind::Start && pts.empty() &&
@@ -1337,7 +1335,7 @@ class Evaluator {
         }
       }
     }
-    return ok;
+    return true;
   }
 
   bool curveTransform(const CurveCmd& c, bool twoD, Mat4& m) {

@@ -599,10 +599,7 @@ class Parser {
       }
       advance();
       SourceRange whole = join(open, prevRange());
-      if (items.size() == 1) {
-        items[0]->range = items[0]->range;  // parentheses only group
-        return std::move(items[0]);
-      }
+      if (items.size() == 1) return std::move(items[0]);  // parentheses only group
       if (items.size() > 3) {
         error(whole, "a vector has 2 or 3 components, this one has " + std::to_string(items.size()));
         return errorExpr();

@@ -49,7 +49,8 @@ void writeToString(void* ctx, void* data, int size) {
 }  // namespace
 
 bool renderPng(const Mesh& mesh, const RenderOptions& o, std::string& png, std::string& error) {
-  if (o.width < 16 || o.height < 16 || o.width > 4096 || o.height > 4096) {
+  if (o.width < kMinRenderSize || o.height < kMinRenderSize || o.width > kMaxRenderSize ||
+      o.height > kMaxRenderSize) {
     error = "picture size must be from 16x16 to 4096x4096";
     return false;
   }

@@ -15,16 +15,6 @@ namespace pinna {
 
 namespace {
 
-template <typename V>
-double curvatureOf(const BezierChain<V>& c, int seg, double u) {
-  Vec3 d1(0), d2(0);
-  V a = c.d1(seg, u), b = c.d2(seg, u);
-  for (int i = 0; i < V::length(); ++i) d1[i] = a[i], d2[i] = b[i];
-  double l = glm::length(d1);
-  if (l < 1e-12) return 0;
-  return glm::length(glm::cross(d1, d2)) / (l * l * l);
-}
-
 // 8-point Gauss-Legendre nodes and weights on [-1, 1].
 constexpr double kGLx[8] = {-0.9602898564975363, -0.7966664774136267, -0.5255324099163290,
                             -0.1834346424956498, 0.1834346424956498,  0.5255324099163290,
@@ -35,8 +25,12 @@ constexpr double kGLw[8] = {0.1012285362903763, 0.2223810344533745, 0.3137066458
 
 }  // namespace
 
-double curvature(const BezierChain<Vec3>& c, int seg, double u) { return curvatureOf(c, seg, u); }
-double curvature(const BezierChain<Vec2>& c, int seg, double u) { return curvatureOf(c, seg, u); }
+double curvature(const BezierChain<Vec3>& c, int seg, double u) {
+  Vec3 d1 = c.d1(seg, u), d2 = c.d2(seg, u);
+  double l = glm::length(d1);
+  if (l < 1e-12) return 0;
+  return glm::length(glm::cross(d1, d2)) / (l * l * l);
+}
 
 template <typename V>
 ArcLength<V>::ArcLength(const BezierChain<V>& chain) : chain_(&chain) {

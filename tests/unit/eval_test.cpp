@@ -308,6 +308,7 @@ TEST(Eval, NamesAndHints) {
             "  hint: move its declaration above this line\n"
             "2:7: note: declared here\n");
   expectError("rule f(x) = x\nparam a = f", "2:11", "is a rule");
+  expectError("rule f(x) = x param f = 1", "1:21", "'f' is already declared");
   expectError("param a = lenght(1)", "1:11", "unknown rule or function 'lenght'");
 }
 

@@ -164,6 +164,7 @@ TEST(Export, RenderWritesAPicture) {
   EXPECT_EQ(be32(16), 200u);
   EXPECT_EQ(be32(20), 150u);
   EXPECT_EQ(shell(exe + " render " + src + "/models/ear.ear -o " + (dir / "e.png").string() + " --view sideways"), 2);
+  EXPECT_EQ(shell(exe + " render " + src + "/models/ear.ear -o " + (dir / "e.png").string() + " --size 9000x10"), 2);
   ASSERT_EQ(shell(exe + " build --quality preview " + src + "/models/ear.ear -o " + (dir / "e.glb").string()), 0);
   for (const char* view : {"lateral", "medial", "front", "top", "back"})
     EXPECT_EQ(shell(exe + " render " + (dir / "e.glb").string() + " -o " + (dir / "v.png").string() + " --size 64x64 --view " + view), 0) << view;
