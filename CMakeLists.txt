@@ -18,6 +18,18 @@ if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
 endif()
 
+# Sanitized builds (scripts/sanitize, scripts/fuzz): every target, including
+# the tests, gets the same -fsanitize list.
+set(PINNA_SANITIZE "" CACHE STRING "Sanitizers for every target, e.g. address,undefined")
+option(PINNA_FUZZ "Build the libFuzzer target pinna_fuzz (clang only)" OFF)
+if(PINNA_SANITIZE)
+  add_compile_options(-fsanitize=${PINNA_SANITIZE} -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${PINNA_SANITIZE})
+endif()
+if(PINNA_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+
 find_package(glm REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(CGAL 5.5 REQUIRED)       # CGAL::CGAL
@@ -41,7 +53,7 @@ target_compile_options(pinna_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshado
                        $<$<BOOL:${PINNA_STRICT}>:-Werror>)
 
 # One static library per pipeline stage; dependencies point downstream.
-add_library(pinna_core STATIC src/core/diagnostics.cpp)
+add_library(pinna_core STATIC src/core/diagnostics.cpp src/core/fault.cpp)
 target_include_directories(pinna_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(pinna_core PUBLIC cxx_std_17)
 target_link_libraries(pinna_core PUBLIC glm::glm PRIVATE pinna_warnings)
@@ -83,4 +95,11 @@ target_link_libraries(pinna PRIVATE pinna_build pinna_render CLI11::CLI11 pinna_
 if(PINNA_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+# The libFuzzer target over the front end (scripts/fuzz builds and runs it).
+if(PINNA_FUZZ)
+  add_executable(pinna_fuzz tests/fuzz/fuzz_frontend.cpp)
+  target_link_libraries(pinna_fuzz PRIVATE pinna_eval pinna_sweep)
+  target_link_options(pinna_fuzz PRIVATE -fsanitize=fuzzer)
 endif()

@@ -25,6 +25,8 @@ enum class Quality {
 struct BuildOptions {
   Quality quality = Quality::Final;
   bool strict = false;  // crimping is an error
+  int threads = 0;      // threads for independent work (sweeps, input checks); 0 = one per core.
+                        // The output does not depend on it.
 };
 
 /// Milliseconds spent in each stage, summed over the solids.

@@ -59,6 +59,11 @@ class Diagnostics {
   void add(Diagnostic d);
   Diagnostic& error(const SourceRange& r, std::string message, std::string hint = {});
   Diagnostic& warning(const SourceRange& r, std::string message, std::string hint = {});
+  /// An error that is pinna's fault, not the script's (a library threw, memory
+  /// ran out): reported like any error, and the command exits with status 3.
+  Diagnostic& internalError(const SourceRange& r, std::string message, std::string hint = {});
+  /// Appends everything `other` collected, in its order.
+  void append(const Diagnostics& other);
 
   /// Context notes (rule expansions, imports) appended to every later diagnostic.
   void pushContext(Diagnostic note) { context_.push_back(std::move(note)); }
@@ -70,6 +75,7 @@ class Diagnostics {
   size_t errorCount() const { return errors_; }
   size_t warningCount() const { return warnings_; }
   bool hasErrors() const { return errors_ > 0; }
+  bool hasInternalErrors() const { return internal_ > 0; }
   bool full() const { return errors_ >= maxErrors_; }
   const std::vector<Diagnostic>& all() const { return list_; }
 
@@ -83,7 +89,7 @@ class Diagnostics {
  private:
   std::vector<Diagnostic> list_;
   std::vector<Diagnostic> context_;
-  size_t errors_ = 0, warnings_ = 0, maxErrors_;
+  size_t errors_ = 0, warnings_ = 0, internal_ = 0, maxErrors_;
   bool warningsAsErrors_ = false;
   Diagnostic dropped_;  // returned when the cap is reached
 };

@@ -28,7 +28,8 @@ struct ExportModel {
 /// The format named by a path's extension; false if it names none.
 bool formatFromPath(const std::string& path, Format& format);
 
-/// The file contents of `model` in `format`.
+/// The file contents of `model` in `format`. Throws std::runtime_error if
+/// tinygltf fails, std::bad_alloc if memory runs out.
 std::string encodeModel(const ExportModel& model, Format format);
 
 /// Model axes (x forward, y to the left of the head, z up, mm) to glTF's

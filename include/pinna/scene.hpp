@@ -71,6 +71,12 @@ struct SweepSettings {
 constexpr int kMinSamples = 3, kMaxSamples = 4096;
 constexpr int kMaxBetween = 1000;
 constexpr int kMaxSmoothLevel = 4;
+/// Limits on sizes (documented in grammar/README.md): points of one sweep and
+/// of all sweeps of a build, and faces a `smooth` may make. They keep a
+/// build's memory bounded whatever the script asks for.
+constexpr size_t kMaxSweepPoints = size_t(1) << 19;   // 524,288
+constexpr size_t kMaxScenePoints = size_t(1) << 20;   // 1,048,576
+constexpr size_t kMaxSmoothFaces = size_t(1) << 21;   // 2,097,152
 
 struct Solid {
   enum class Kind { Sweep, Union, Blend, Difference, Smooth, Transform };

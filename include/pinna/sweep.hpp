@@ -83,7 +83,12 @@ struct PartMesh {
   bool crimped = false;
 };
 
-/// Sweeps the Sweep solid `index` of the scene. Returns false on error.
+/// The number of ring points the Sweep solid `sw` will have (caps aside),
+/// known before anything is allocated.
+size_t sweepPointCount(const Solid& sw);
+
+/// Sweeps the Sweep solid `index` of the scene. Returns false on error
+/// (including a sweep of more than kMaxSweepPoints points).
 bool sweepSolid(const Scene& scene, int index, const SweepOptions& opts, Diagnostics& diags,
                 PartMesh& out);
 

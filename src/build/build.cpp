@@ -1,11 +1,15 @@
 #include "pinna/build.hpp"
 
+#include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <exception>
 #include <functional>
 #include <map>
 #include <new>
+#include <thread>
 
+#include "pinna/fault.hpp"
 #include "pinna/kernel.hpp"
 #include "pinna/smooth.hpp"
 #include "pinna/sweep.hpp"
@@ -17,6 +21,30 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double msSince(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
 
+// Runs fn(0) ... fn(n - 1) on up to `threads` threads. Each call must write
+// only its own slot, so the result does not depend on the thread count.
+template <typename Fn>
+void parallelFor(size_t n, int threads, Fn fn) {
+  size_t workers = std::min(n, static_cast<size_t>(std::max(1, threads)));
+  if (workers <= 1) {
+    for (size_t i = 0; i < n; ++i) fn(i);
+    return;
+  }
+  std::atomic<size_t> next{0};
+  std::vector<std::thread> pool;
+  for (size_t w = 0; w < workers; ++w)
+    pool.emplace_back([&] {
+      for (size_t i = next++; i < n; i = next++) fn(i);
+    });
+  for (std::thread& t : pool) t.join();
+}
+
+std::string withCommas(size_t n) {
+  std::string s = std::to_string(n);
+  for (int i = static_cast<int>(s.size()) - 3; i > 0; i -= 3) s.insert(static_cast<size_t>(i), ",");
+  return s;
+}
+
 struct Built {
   Mesh mesh;
   bool crimped = false;
@@ -27,9 +55,58 @@ class Builder {
  public:
   Builder(const Scene& s, const BuildOptions& o, Diagnostics& d, BuildTimings& t, const std::vector<int>& roots)
       : scene_(s), opts_(o), diags_(d), t_(t), uses_(s.solids.size(), 0) {
+    threads_ = opts_.threads > 0 ? opts_.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
     for (const Solid& solid : s.solids)
       for (int in : solid.inputs) ++uses_[static_cast<size_t>(in)];
     for (int r : roots) ++uses_[static_cast<size_t>(r)];
+  }
+
+  /// Sweeps every sweep the roots use, on the build's threads, before the
+  /// joins need them. False (after reporting) if any failed.
+  bool sweepAllUsed(const std::vector<int>& roots) {
+    std::vector<char> used(scene_.solids.size(), 0);
+    for (int r : roots) used[static_cast<size_t>(r)] = 1;
+    for (size_t i = scene_.solids.size(); i-- > 0;)
+      if (used[i])
+        for (int in : scene_.solids[i].inputs) used[static_cast<size_t>(in)] = 1;
+    std::vector<int> sweeps;
+    size_t points = 0;
+    for (size_t i = 0; i < used.size(); ++i) {
+      const Solid& s = scene_.solids[i];
+      if (!used[i] || s.kind != Solid::Kind::Sweep) continue;
+      sweeps.push_back(static_cast<int>(i));
+      points += std::min(sweepPointCount(s), kMaxSweepPoints + 1);
+      if (points > kMaxScenePoints) {
+        error(s, "the build would sweep more than " + withCommas(kMaxScenePoints) +
+                     " points in all; this part passes the limit",
+              "lower 'samples' or 'between' of its sweeps, or make fewer parts");
+        return false;
+      }
+    }
+    std::vector<Built> made(sweeps.size());
+    std::vector<Diagnostics> said(sweeps.size());
+    std::vector<double> ms(sweeps.size(), 0.0);
+    std::vector<char> ok(sweeps.size(), 0);
+    parallelFor(sweeps.size(), threads_, [&](size_t k) {
+      const Solid& s = scene_.solids[static_cast<size_t>(sweeps[k])];
+      ok[k] = stage(s, "sweep", ms[k], said[k], [&] {
+        PartMesh pm;
+        SweepOptions so;
+        so.strict = opts_.strict;
+        bool good = sweepSolid(scene_, sweeps[k], so, said[k], pm);
+        made[k].mesh = std::move(pm.mesh);
+        made[k].crimped = pm.crimped;
+        return good;
+      });
+    });
+    bool all = true;
+    for (size_t k = 0; k < sweeps.size(); ++k) {
+      diags_.append(said[k]);
+      t_.sweep += ms[k];
+      all = all && ok[k];
+      if (ok[k]) swept_[sweeps[k]] = std::move(made[k]);
+    }
+    return all;
   }
 
   bool build(int index, Built& out) {
@@ -39,16 +116,9 @@ class Builder {
       return true;
     }
     const Solid& s = scene_.solids[index];
-    bool ok = false;
-    try {
-      ok = buildSolid(s, index, out);
-    } catch (const std::bad_alloc&) {
-      error(s, "out of memory while building this part");
-    } catch (const std::exception& e) {
-      error(s, std::string("internal error while building this part: ") + e.what());
-    }
+    bool ok = buildSolid(s, index, out);
     // Keep a copy only of what is used again: meshes are large.
-    if (ok && uses_[static_cast<size_t>(index)] > 1) memo_[index] = out;
+    if (ok && s.kind != Solid::Kind::Sweep && uses_[static_cast<size_t>(index)] > 1) memo_[index] = out;
     return ok;
   }
 
@@ -60,20 +130,58 @@ class Builder {
     return d;
   }
 
+  // Runs one stage of the build of `s`, timed into `ms`: whatever a library
+  // throws (CGAL, OpenSubdiv, or std::bad_alloc) becomes an internal error
+  // naming the stage and the statement, reported into `sink`.
+  template <typename Fn>
+  bool stage(const Solid& s, const char* name, double& ms, Diagnostics& sink, Fn fn) {
+    auto t0 = Clock::now();
+    bool ok = false;
+    std::string what;
+    try {
+      injectAllocFault(name);
+      ok = fn();
+    } catch (const std::bad_alloc&) {
+      what = "out of memory";
+    } catch (const std::exception& e) {
+      what = e.what();
+      while (!what.empty() && (what.back() == '\n' || what.back() == ' ')) what.pop_back();
+      if (what.empty()) what = "an exception without a message";
+    } catch (...) {
+      what = "an unknown exception";
+    }
+    ms += msSince(t0);
+    if (!what.empty()) {
+      for (char& c : what)
+        if (c == '\n') c = ' ';  // CGAL's messages run over several lines
+      Diagnostic& d = sink.internalError(s.range, "internal error in the " + std::string(name) + " stage of " +
+                                                      label(s) + ": " + what,
+                                          "this is a fault in pinna, not in the script: please report it");
+      d.notes.insert(d.notes.end(), s.trace.begin(), s.trace.end());
+      return false;
+    }
+    return ok;
+  }
+
+  template <typename Fn>
+  bool stage(const Solid& s, const char* name, double& ms, Fn fn) {
+    return stage(s, name, ms, diags_, fn);
+  }
+
+  void internal(const Solid& s, const std::string& msg) {
+    Diagnostic& d = diags_.internalError(s.range, msg, "this is a fault in pinna, not in the script: please report it");
+    d.notes.insert(d.notes.end(), s.trace.begin(), s.trace.end());
+  }
+
   static std::string label(const Solid& s) { return s.name.empty() ? std::string("this part") : "part '" + s.name + "'"; }
 
   bool buildSolid(const Solid& s, int index, Built& out) {
     switch (s.kind) {
       case Solid::Kind::Sweep: {
-        auto t0 = Clock::now();
-        PartMesh pm;
-        SweepOptions so;
-        so.strict = opts_.strict;
-        bool ok = sweepSolid(scene_, index, so, diags_, pm);
-        t_.sweep += msSince(t0);
-        out.mesh = std::move(pm.mesh);
-        out.crimped = pm.crimped;
-        return ok;
+        auto it = swept_.find(index);
+        if (it == swept_.end()) return false;  // its failure was reported
+        out = it->second;
+        return true;
       }
       case Solid::Kind::Transform: {
         if (!build(s.inputs[0], out)) return false;
@@ -86,17 +194,24 @@ class Builder {
       case Solid::Kind::Smooth: {
         if (!build(s.inputs[0], out)) return false;
         if (opts_.quality == Quality::Preview) return true;
-        auto t0 = Clock::now();
-        Mesh smoothed;
-        std::string err;
-        SmoothOptions so;
-        so.level = s.level;
-        bool ok = smoothMesh(out.mesh, so, smoothed, err);
-        t_.smooth += msSince(t0);
-        if (!ok) {
-          error(s, "smoothing failed: " + err);
+        size_t faces = out.mesh.faceSizes.size() << (2 * s.level);
+        if (faces > kMaxSmoothFaces) {
+          error(s, "smoothing to level " + std::to_string(s.level) + " would make " + withCommas(faces) +
+                       " faces; a build may make at most " + withCommas(kMaxSmoothFaces),
+                "use a lower level");
           return false;
         }
+        Mesh smoothed;
+        std::string err;
+        bool ok = stage(s, "smooth", t_.smooth, [&] {
+          SmoothOptions so;
+          so.level = s.level;
+          if (smoothMesh(out.mesh, so, smoothed, err)) return true;
+          // Its input is a checked closed solid, so a refusal is pinna's fault.
+          internal(s, "internal error in the smooth stage of " + label(s) + ": OpenSubdiv: " + err);
+          return false;
+        });
+        if (!ok) return false;
         out.mesh = std::move(smoothed);
         return true;
       }
@@ -104,13 +219,32 @@ class Builder {
     return false;
   }
 
-  bool checkInput(const Solid& join, int input, const Built& b) {
-    // A join's own output came from checked inputs through exact arithmetic;
-    // CGAL throws if a crossing its rounding left matters to the next join.
-    if (b.joined) return true;
-    auto t0 = Clock::now();
-    SolidProblem p = checkSolid(b.mesh);
-    t_.check += msSince(t0);
+  // Checks every input of a join that did not come out of another join, on
+  // the build's threads; reports the first problem in input order.
+  bool checkInputs(const Solid& join, const std::vector<Built>& inputs) {
+    std::vector<SolidProblem> problems(inputs.size(), SolidProblem::None);
+    std::vector<Diagnostics> said(inputs.size());
+    std::vector<double> ms(inputs.size(), 0.0);
+    std::vector<char> ok(inputs.size(), 1);
+    parallelFor(inputs.size(), threads_, [&](size_t i) {
+      // A join's own output came from checked inputs through exact arithmetic;
+      // CGAL throws if a crossing its rounding left matters to the next join.
+      if (inputs[i].joined) return;
+      ok[i] = stage(scene_.solids[static_cast<size_t>(join.inputs[i])], "check", ms[i], said[i], [&] {
+        problems[i] = checkSolid(inputs[i].mesh);
+        return true;
+      });
+    });
+    for (size_t i = 0; i < inputs.size(); ++i) {
+      t_.check += ms[i];
+      diags_.append(said[i]);
+      if (!ok[i]) return false;
+      if (!reportProblem(join, join.inputs[i], inputs[i], problems[i])) return false;
+    }
+    return true;
+  }
+
+  bool reportProblem(const Solid& join, int input, const Built& b, SolidProblem p) {
     if (p == SolidProblem::None) return true;
     const Solid& in = scene_.solids[input];
     Diagnostic& d = error(in, label(in) + " cannot be joined: it is " + describe(p),
@@ -125,8 +259,7 @@ class Builder {
     std::vector<Built> inputs(s.inputs.size());
     for (size_t i = 0; i < s.inputs.size(); ++i)
       if (!build(s.inputs[i], inputs[i])) return false;
-    for (size_t i = 0; i < s.inputs.size(); ++i)
-      if (!checkInput(s, s.inputs[i], inputs[i])) return false;
+    if (!checkInputs(s, inputs)) return false;
     // Fold the inputs into one solid; every input must touch what is joined so far.
     bool cut = s.kind == Solid::Kind::Difference;
     std::vector<const Mesh*> meshes;
@@ -134,9 +267,13 @@ class Builder {
     Built acc;
     std::vector<SeamSegment> ownSeam;
     JoinResult jr;
-    auto t0 = Clock::now();
-    bool ok = joinSolids(cut, meshes, acc.mesh, ownSeam, jr);
-    t_.unite += msSince(t0);
+    bool threw = true;
+    bool ok = stage(s, cut ? "difference" : "union", t_.unite, [&] {
+      bool joined = joinSolids(cut, meshes, acc.mesh, ownSeam, jr);
+      threw = false;
+      return joined;
+    });
+    if (!ok && (threw || jr.error.empty())) return false;  // reported by stage()
     if (!ok) {
       error(s, std::string("cannot ") + (cut ? "cut away " : "join ") + label(scene_.solids[s.inputs[jr.failed]]) +
                    ": " + jr.error);
@@ -160,12 +297,15 @@ class Builder {
     acc.joined = true;
     bool rounds = s.kind == Solid::Kind::Blend || (s.kind == Solid::Kind::Difference && s.radius > 0);
     if (rounds && opts_.quality == Quality::Final) {
-      auto tBlend = Clock::now();
       BlendOptions bo;
       bo.radius = s.radius;
       std::string err;
-      BlendStatus st = blendSeam(acc.mesh, ownSeam, bo, err);
-      t_.blend += msSince(tBlend);
+      BlendStatus st = BlendStatus::Ok;
+      if (!stage(s, "blend", t_.blend, [&] {
+            st = blendSeam(acc.mesh, ownSeam, bo, err);
+            return true;
+          }))
+        return false;
       if (st != BlendStatus::Ok) {
         std::string hint = st == BlendStatus::TooWide ? "use a smaller radius" : "";
         error(s, std::string("cannot ") + (s.kind == Solid::Kind::Blend ? "blend" : "round the cut") + " with radius " +
@@ -188,8 +328,10 @@ class Builder {
   const BuildOptions& opts_;
   Diagnostics& diags_;
   BuildTimings& t_;
+  int threads_ = 1;
   std::vector<int> uses_;  // how many joins, transforms and exports use each solid
   std::map<int, Built> memo_;
+  std::map<int, Built> swept_;  // every used sweep, made up front
 };
 
 }  // namespace
@@ -201,6 +343,7 @@ std::vector<ExportNode> buildScene(const Scene& scene, const BuildOptions& opts,
   if (roots.empty()) roots = scene.parts;
   BuildTimings local;
   Builder b(scene, opts, diags, timings ? *timings : local, roots);
+  if (!b.sweepAllUsed(roots)) return {};
   std::vector<ExportNode> nodes;
   std::map<std::string, int> seen;
   for (int r : roots) {

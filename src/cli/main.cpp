@@ -25,6 +25,7 @@ struct Args {
   bool brief = false, strict = false, timings = false, stats = false;
   std::string quality = "final";
   std::string view = "lateral", size = "800x800";
+  int threads = 0;
 };
 
 using Clock = std::chrono::steady_clock;
@@ -51,7 +52,7 @@ void report(const pinna::Diagnostics& diags, const Args& a) {
 int failed(const pinna::Diagnostics& diags, const Args& a) {
   report(diags, a);
   std::cerr << a.file << ": " << diags.errorCount() << " error" << (diags.errorCount() == 1 ? "" : "s") << "\n";
-  return kExitScript;
+  return diags.hasInternalErrors() ? kExitInternal : kExitScript;
 }
 
 int runCheck(const Args& a) {
@@ -87,17 +88,29 @@ bool buildArgs(const Args& a, pinna::EvalOptions& opts, pinna::BuildOptions& bo)
     return false;
   }
   bo.strict = a.strict;
+  if (a.threads < 0) {
+    std::cerr << "pinna: error: --threads expects 0 (one per core) or more, got " << a.threads << "\n";
+    return false;
+  }
+  bo.threads = a.threads;
   return true;
 }
 
 // Evaluates and builds a script; false (after reporting) on errors.
 bool buildFile(const Args& a, const pinna::EvalOptions& opts, const pinna::BuildOptions& bo,
                pinna::Diagnostics& diags, std::vector<pinna::ExportNode>& nodes, double& tEval,
-               pinna::BuildTimings& t) {
+               pinna::BuildTimings& t, pinna::SourceRange* exportAt = nullptr) {
   auto t0 = Clock::now();
-  pinna::Scene scene = pinna::evaluateFile(a.file, opts, diags);
+  pinna::Scene scene;
+  try {
+    scene = pinna::evaluateFile(a.file, opts, diags);
+  } catch (const std::bad_alloc&) {
+    // Statements catch their own; this is the reading and parsing.
+    diags.internalError({}, "out of memory in the parse stage of " + a.file);
+  }
   tEval = msSince(t0);
   if (diags.hasErrors()) return false;
+  if (exportAt && !scene.exports.empty()) *exportAt = scene.exports.front().range;
   nodes = pinna::buildScene(scene, bo, diags, &t);
   if (diags.hasErrors()) return false;
   if (nodes.empty()) {
@@ -123,9 +136,19 @@ int runBuild(const Args& a) {
   pinna::ExportModel model;
   double tEval = 0;
   pinna::BuildTimings t;
-  if (!buildFile(a, opts, bo, diags, model.nodes, tEval, t)) return failed(diags, a);
+  pinna::SourceRange exportAt;
+  if (!buildFile(a, opts, bo, diags, model.nodes, tEval, t, &exportAt)) return failed(diags, a);
   auto t2 = Clock::now();
-  std::string bytes = pinna::encodeModel(model, format);
+  std::string bytes;
+  try {
+    bytes = pinna::encodeModel(model, format);
+  } catch (const std::bad_alloc&) {
+    diags.internalError(exportAt, "internal error in the encode stage: out of memory");
+  } catch (const std::exception& e) {
+    diags.internalError(exportAt, std::string("internal error in the encode stage: ") + e.what(),
+                        "this is a fault in pinna, not in the script: please report it");
+  }
+  if (diags.hasErrors()) return failed(diags, a);
   double tEncode = msSince(t2);
   auto t3 = Clock::now();
   std::string err;
@@ -229,6 +252,7 @@ int main(int argc, char** argv) {
     cmdBuild->add_flag("--timings", build.timings, "print the time of each stage");
     cmdBuild->add_flag("--stats", build.stats, "print closedness, volume and dihedral angles of each output mesh");
     cmdBuild->add_option("--quality", build.quality, "final (default) or preview: no blend fairing, no subdivision");
+    cmdBuild->add_option("--threads", build.threads, "threads to use; 0 (default) = one per core; the output is the same");
 
     CLI::App* cmdRender = app.add_subcommand("render", "render a preview picture of a script or a .glb/.gltf");
     cmdRender->add_option("file", render.file, "the .ear script or glTF file")->required();
@@ -237,6 +261,7 @@ int main(int argc, char** argv) {
     cmdRender->add_option("--size", render.size, "picture size WIDTHxHEIGHT (default 800x800)");
     cmdRender->add_option("-D", render.defines, "override a param: -D name=value")->allow_extra_args(false);
     cmdRender->add_option("--quality", render.quality, "final (default) or preview, for a script");
+    cmdRender->add_option("--threads", render.threads, "threads to use; 0 (default) = one per core");
 
     try {
       app.parse(argc, argv);

@@ -50,6 +50,27 @@ Diagnostic& Diagnostics::error(const SourceRange& r, std::string message, std::s
   return list_.back();
 }
 
+Diagnostic& Diagnostics::internalError(const SourceRange& r, std::string message, std::string hint) {
+  ++internal_;
+  return error(r, std::move(message), std::move(hint));
+}
+
+void Diagnostics::append(const Diagnostics& other) {
+  size_t listed = 0;
+  for (const Diagnostic& d : other.list_) {
+    listed += d.severity == Diagnostic::Severity::Error;
+    if (d.severity == Diagnostic::Severity::Error && errors_ >= maxErrors_) {
+      ++errors_;
+      continue;
+    }
+    errors_ += d.severity == Diagnostic::Severity::Error;
+    warnings_ += d.severity == Diagnostic::Severity::Warning;
+    list_.push_back(d);
+  }
+  errors_ += other.errors_ - listed;  // the errors it counted but dropped
+  internal_ += other.internal_;
+}
+
 Diagnostic& Diagnostics::warning(const SourceRange& r, std::string message, std::string hint) {
   size_t before = list_.size();
   add(Diagnostic{Diagnostic::Severity::Warning, r, std::move(message), std::move(hint), {}});

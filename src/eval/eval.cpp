@@ -6,11 +6,13 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <new>
 #include <set>
 #include <sstream>
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "pinna/fault.hpp"
 #include "pinna/grammar.hpp"
 
 namespace pinna {
@@ -165,7 +167,7 @@ class Evaluator {
     for (const Decl& d : prog.decls)
       if (d.kind == Decl::Kind::Rule) declareRule(d);
     for (const Decl& d : prog.decls) {
-      if (diags_.full()) break;
+      if (diags_.full() || outOfMemory_) break;
       evalDecl(d, isMain);
     }
     importStack_.pop_back();
@@ -274,7 +276,15 @@ class Evaluator {
 
   // --- declarations -------------------------------------------------------------
   void evalDecl(const Decl& d, bool isMain) {
-    evalDeclBody(d, isMain);
+    try {
+      injectAllocFault("evaluate");
+      evalDeclBody(d, isMain);
+    } catch (const std::bad_alloc&) {
+      // Stop here: what is left of memory goes to reporting.
+      outOfMemory_ = true;
+      diags_.internalError(d.range, "out of memory in the evaluate stage, at this statement");
+      return;
+    }
     // A named declaration that bound nothing failed (its error, or the one it
     // depends on, was reported): later uses stay silent.
     if (!d.name.empty() && d.kind != Decl::Kind::Rule && !globals_.count(d.name)) failed_.insert(d.name);
@@ -1591,6 +1601,7 @@ class Evaluator {
   std::vector<std::string> importStack_;
   std::set<std::string> imported_;
   std::set<std::string> failed_;
+  bool outOfMemory_ = false;  // a statement ran out of memory: evaluate no more
   std::vector<std::map<std::string, Value>> locals_;
   std::vector<std::string> ruleStack_;
   std::vector<Diagnostic> ruleTrace_;

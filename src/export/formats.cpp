@@ -8,6 +8,7 @@
 #include <filesystem>
 
 #include "pinna/export.hpp"
+#include "pinna/fault.hpp"
 
 namespace pinna {
 
@@ -108,6 +109,7 @@ std::string encodePly(const ExportModel& model) {
 }  // namespace
 
 std::string encodeModel(const ExportModel& model, Format format) {
+  injectAllocFault("encode");
   switch (format) {
     case Format::Glb: return encodeGltf(model, true);
     case Format::Gltf: return encodeGltf(model, false);
@@ -134,8 +136,17 @@ bool writeFileAtomic(const std::string& path, const std::string& bytes, std::str
     return false;
   }
   size_t done = 0;
+  // PINNA_FAULT=write:truncate: the disk fills up half way through.
+  const size_t room = faultRequested("write", "truncate") ? bytes.size() / 2 : bytes.size();
   while (done < bytes.size()) {
-    ssize_t w = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (done >= room) {
+      errno = ENOSPC;
+      ::close(fd);
+      ::unlink(tmp.c_str());
+      error = std::strerror(errno);
+      return false;
+    }
+    ssize_t w = ::write(fd, bytes.data() + done, room - done);
     if (w < 0 && errno == EINTR) continue;
     if (w <= 0) {
       error = std::strerror(errno);

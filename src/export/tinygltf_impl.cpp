@@ -3,8 +3,10 @@
 
 #include <cstring>
 #include <sstream>
+#include <stdexcept>
 
 #include "pinna/export.hpp"
+#include "pinna/fault.hpp"
 
 namespace pinna {
 
@@ -117,7 +119,9 @@ std::string encodeGltf(const ExportModel& model, bool binary) {
   gm.scenes.push_back(scene);
   tinygltf::TinyGLTF writer;
   std::ostringstream os;
-  writer.WriteGltfSceneToStream(&gm, os, !binary, binary);
+  if (faultRequested("encode", "gltf")) os.setstate(std::ios::badbit);  // as if the stream failed
+  bool ok = writer.WriteGltfSceneToStream(&gm, os, !binary, binary);
+  if (!ok || !os) throw std::runtime_error("tinygltf could not write the glTF");
   return os.str();
 }
 

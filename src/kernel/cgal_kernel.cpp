@@ -12,6 +12,7 @@
 
 #include <list>
 
+#include "pinna/fault.hpp"
 #include "pinna/kernel.hpp"
 #include "surface_mesh.hpp"
 
@@ -142,6 +143,8 @@ bool joinSolids(bool difference, const std::vector<const Mesh*>& inputs, Mesh& o
   using SM = kernel::ExactSurfaceMesh;
   using Face = SM::Face_index;
   result = JoinResult{};
+  if (faultRequested("union", "cgal"))
+    throw CGAL::Failure_exception("CGAL", "injected", __FILE__, __LINE__, "a fault injected by PINNA_FAULT");
   result.touched.assign(inputs.size(), true);
   result.separate.assign(inputs.size(), false);
   if (inputs.empty()) return false;

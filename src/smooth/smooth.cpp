@@ -8,6 +8,8 @@
 
 #include <memory>
 
+#include "pinna/fault.hpp"
+
 namespace pinna {
 
 namespace {
@@ -53,7 +55,8 @@ bool smoothMesh(const Mesh& in, const SmoothOptions& opts, Mesh& out, std::strin
   Far::SetErrorCallback(onError);
   std::unique_ptr<Far::TopologyRefiner> refiner(Far::TopologyRefinerFactory<Far::TopologyDescriptor>::Create(
       desc, Far::TopologyRefinerFactory<Far::TopologyDescriptor>::Options(scheme, sdc)));
-  if (!refiner) {
+  if (faultRequested("smooth", "osd")) Far::Error(Far::FAR_RUNTIME_ERROR, "a fault injected by PINNA_FAULT");
+  if (!refiner || !error.empty()) {
     osdError = nullptr;
     if (error.empty()) error = "OpenSubdiv could not build the mesh's topology";
     return false;
@@ -62,6 +65,7 @@ bool smoothMesh(const Mesh& in, const SmoothOptions& opts, Mesh& out, std::strin
   uniform.fullTopologyInLastLevel = true;
   refiner->RefineUniform(uniform);
   osdError = nullptr;
+  if (!error.empty()) return false;  // OpenSubdiv reported an error while refining
 
   // Interpolate level by level, then move the last level to the limit.
   std::vector<Point> cur(in.positions.size());

@@ -376,6 +376,12 @@ Vec2 rotate2(const Vec2& p, double a) {
 
 }  // namespace
 
+size_t sweepPointCount(const Solid& sw) {
+  size_t keys = sw.keys.size();
+  size_t rings = keys > 1 ? (keys - 1) * static_cast<size_t>(sw.settings.between + 1) + 1 : keys;
+  return rings * static_cast<size_t>(sw.settings.samples);
+}
+
 bool sweepSolid(const Scene& scene, int index, const SweepOptions& opts, Diagnostics& diags, PartMesh& out) {
   const Solid& sw = scene.solids[index];
   const Path& path = scene.paths[sw.path];
@@ -391,6 +397,13 @@ bool sweepSolid(const Scene& scene, int index, const SweepOptions& opts, Diagnos
       for (size_t i = 0; i < k; ++i) d.popContext();
     }
   } pop{diags, sw.trace.size()};
+  if (size_t count = sweepPointCount(sw); count > kMaxSweepPoints) {
+    diags.error(sw.range,
+                "part '" + sw.name + "' would have " + std::to_string(count) + " points; a sweep may have at most " +
+                    std::to_string(kMaxSweepPoints),
+                "lower its 'samples' or 'between', or use fewer keys");
+    return false;
+  }
 
   std::vector<std::vector<Vec2>> keyed;
   if (!sampleSections(scene, sw, keyed, diags)) return false;

@@ -244,21 +244,6 @@ TEST(Smooth, KeepsClosednessAndConvergesToTheLimitSurface) {
   EXPECT_TRUE(meshStats(out).closed());
 }
 
-TEST(Build, EveryModelBuildsToOneClosedManifoldMesh) {
-  int built = test::forEachModel([](const std::string& path, const Scene& s, Diagnostics& d) {
-    std::vector<ExportNode> nodes = buildScene(s, BuildOptions{}, d);
-    ASSERT_FALSE(d.hasErrors()) << path << "\n" << d.formatBrief();
-    ASSERT_EQ(nodes.size(), 1u) << path;
-    MeshStats st = meshStats(nodes[0].mesh);
-    EXPECT_TRUE(st.closed()) << path;
-    EXPECT_TRUE(st.manifold()) << path;
-    EXPECT_EQ(st.components, 1u) << path;
-    EXPECT_GT(st.volume, 0) << path;
-    EXPECT_FALSE(selfIntersects(nodes[0].mesh)) << path;
-  });
-  EXPECT_GE(built, 1);
-}
-
 TEST(Build, TheLeftEarIsTheMirroredRightEar) {
   auto buildFile = [](const std::string& name) {
     Diagnostics d;

@@ -1,0 +1,354 @@
+// Reliability of the `pinna` executable: failures at every stage become
+// diagnostics with the right exit status and leave no broken file; hostile
+// scripts stop fast in little memory; outputs are byte-for-byte repeatable;
+// every shipped model builds to a valid, watertight file.
+#include <sys/stat.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "../support/process.hpp"
+#include "../support/solid_check.hpp"
+#include "pinna/scene.hpp"
+#include "test_util.hpp"
+
+namespace pinna {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path outDir(const std::string& name) {
+  fs::path d = fs::path(PINNA_BUILD_DIR) / "test-out" / name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+std::string write(const fs::path& p, const std::string& text) {
+  std::ofstream(p, std::ios::binary) << text;
+  return p.string();
+}
+
+// Two blended, smoothed crossing rods: every build stage runs, in well under a second.
+const char* kRods = R"(section disc {
+  start (2, 0)
+  curve (2, 1.1), (1.1, 2), (0, 2)
+  smooth (-2, 1.1), (-2, 0)
+  smooth (-1.1, -2), (0, -2)
+  smooth (2, -1.1), (2, 0)
+}
+path xa {
+  start (-8, 0, 0)
+  line (8, 0, 0)
+}
+path za {
+  start (0, 0.5, -8)
+  line (0, 0.5, 8)
+}
+part a = sweep xa {
+  samples 32
+  key 0 disc
+  key 1 disc
+}
+part b = sweep za {
+  samples 32
+  key 0 disc
+  key 1 disc
+}
+part rods = blend(a, b, radius: 1 mm)
+export smooth(rods, level: 1)
+)";
+
+// Files other than those expected in `dir`: temporaries left behind.
+std::vector<std::string> strayFiles(const fs::path& dir, const std::set<std::string>& expected) {
+  std::vector<std::string> stray;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (!expected.count(e.path().filename().string())) stray.push_back(e.path().filename().string());
+  return stray;
+}
+
+struct Fault {
+  const char* spec;
+  const char* stage;  // the words the diagnostic must contain
+  int status;
+  const char* at;     // "line:col" of the statement it must name
+};
+
+TEST(Reliability, AFailureAtAnyStageIsADiagnosticAndWritesNothing) {
+  fs::path dir = outDir("faults");
+  std::string script = write(dir / "rods.ear", kRods);
+  const Fault faults[] = {
+      {"evaluate:alloc", "out of memory in the evaluate stage", 3, "1:1"},
+      {"sweep:alloc", "internal error in the sweep stage of part 'a': out of memory", 3, "16:1"},
+      {"check:alloc", "internal error in the check stage of part 'a': out of memory", 3, "16:1"},
+      {"union:alloc", "internal error in the union stage of part 'rods': out of memory", 3, "26:1"},
+      {"union:cgal", "internal error in the union stage of part 'rods': CGAL ERROR", 3, "26:1"},
+      {"blend:alloc", "internal error in the blend stage of part 'rods': out of memory", 3, "26:1"},
+      {"smooth:alloc", "internal error in the smooth stage of this part: out of memory", 3, "27:8"},
+      {"smooth:osd", "internal error in the smooth stage of this part: OpenSubdiv: a fault injected", 3, "27:8"},
+      {"encode:alloc", "internal error in the encode stage: out of memory", 3, "27:1"},
+      {"encode:gltf", "internal error in the encode stage: tinygltf could not write", 3, "27:1"},
+  };
+  for (const Fault& f : faults) {
+    SCOPED_TRACE(f.spec);
+    fs::path out = dir / "rods.glb";
+    test::ChildResult r = test::runChild({"build", script, "-o", out.string()}, {std::string("PINNA_FAULT=") + f.spec});
+    EXPECT_EQ(r.status, f.status) << r.err;
+    EXPECT_NE(r.err.find(f.stage), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("rods.ear:" + std::string(f.at) + ": error:"), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find("Aborted"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out));
+    EXPECT_EQ(strayFiles(dir, {"rods.ear"}), std::vector<std::string>{});
+  }
+  // Without a fault the same build succeeds, so the faults above were the only cause.
+  test::ChildResult ok = test::runChild({"build", script, "-o", (dir / "rods.glb").string()});
+  EXPECT_EQ(ok.status, 0) << ok.err;
+}
+
+TEST(Reliability, AWriteThatFailsHalfWayKeepsThePreviousFile) {
+  fs::path dir = outDir("truncate");
+  std::string script = write(dir / "rods.ear", kRods);
+  for (const char* ext : {".glb", ".gltf", ".stl", ".obj", ".ply"}) {
+    SCOPED_TRACE(ext);
+    fs::path out = dir / (std::string("rods") + ext);
+    // Nothing there before: nothing there after.
+    test::ChildResult r = test::runChild({"build", script, "-o", out.string()}, {"PINNA_FAULT=write:truncate"});
+    EXPECT_EQ(r.status, 1) << r.err;
+    EXPECT_NE(r.err.find("cannot write"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("No space left on device"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out));
+    // A previous file stays exactly as it was.
+    write(out, "the previous file");
+    r = test::runChild({"build", script, "-o", out.string()}, {"PINNA_FAULT=write:truncate"});
+    EXPECT_EQ(r.status, 1) << r.err;
+    EXPECT_EQ(test::readText(out.string()), "the previous file");
+    EXPECT_EQ(strayFiles(dir, {"rods.ear", out.filename().string()}), std::vector<std::string>{});
+    fs::remove(out);
+  }
+  // The same for a picture.
+  fs::path png = dir / "rods.png";
+  test::ChildResult r = test::runChild({"render", script, "-o", png.string(), "--quality", "preview", "--size", "64x64"},
+                                       {"PINNA_FAULT=write:truncate"});
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_FALSE(fs::exists(png));
+}
+
+TEST(Reliability, AScriptErrorWritesNothingAndKeepsThePreviousFile) {
+  fs::path dir = outDir("script-error");
+  std::string text = kRods;
+  text.replace(text.find("radius: 1 mm"), 12, "radius: -1 mm");
+  std::string script = write(dir / "bad.ear", text);
+  fs::path out = dir / "bad.glb";
+  write(out, "previous");
+  test::ChildResult r = test::runChild({"build", script, "-o", out.string()});
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_EQ(test::readText(out.string()), "previous");
+  EXPECT_EQ(strayFiles(dir, {"bad.ear", "bad.glb"}), std::vector<std::string>{});
+}
+
+// ---- hostile scripts -----------------------------------------------------------
+
+struct Hostile {
+  const char* name;
+  std::string script;
+  const char* message;
+};
+
+std::string tube(const std::string& name, int samples, int between, int keys) {
+  std::string s = "part " + name + " = sweep xa {\n  samples " + std::to_string(samples) + "\n  between " +
+                  std::to_string(between) + "\n";
+  for (int k = 0; k < keys; ++k) s += "  key " + std::to_string(double(k) / (keys - 1)) + " disc\n";
+  return s + "}\n";
+}
+
+std::string rodsPrefix() {
+  std::string s = kRods;
+  return s.substr(0, s.find("part a"));
+}
+
+TEST(Reliability, HostileScriptsStopFastInLittleMemory) {
+  fs::path dir = outDir("hostile");
+  std::vector<Hostile> cases;
+  cases.push_back({"huge_sweep", rodsPrefix() + tube("t", kMaxSamples, kMaxBetween, 3), "a sweep may have at most"});
+  {
+    std::string s = rodsPrefix();
+    std::string all = "export union(";
+    for (int i = 0; i < 12; ++i) {
+      s += tube("t" + std::to_string(i), 1024, 200, 2);
+      all += (i ? ", t" : "t") + std::to_string(i);
+    }
+    cases.push_back({"many_sweeps", s + all + ")\n", "points in all; this part passes the limit"});
+  }
+  {
+    std::string s = kRods;
+    s.replace(s.find("level: 1"), 8, "level: 4");
+    for (size_t at; (at = s.find("samples 32")) != std::string::npos;) s.replace(at, 10, "samples 400");
+    cases.push_back({"deep_smooth", s, "a build may make at most"});
+  }
+  cases.push_back({"exponential_rules", test::readText(std::string(PINNA_SOURCE_DIR) + "/tests/bad/exponential_rules.ear"),
+                   "rule expansions"});
+  {
+    std::string s = "param n = ";
+    s += std::string(10000, '7');
+    cases.push_back({"long_number", s + "\n", "number"});
+  }
+  {
+    std::string s = "param n = " + std::string(100000, '(') + "1" + std::string(100000, ')') + "\n";
+    cases.push_back({"deep_nesting", s, "nested too deeply"});
+  }
+  // Imports: a chain deeper than the limit, and a cycle.
+  for (int i = 0; i < 40; ++i)
+    write(dir / ("chain" + std::to_string(i) + ".ear"),
+          "import \"chain" + std::to_string(i + 1) + ".ear\"\nparam p" + std::to_string(i) + " = 1\n");
+  write(dir / "chain40.ear", "param end = 1\n");
+  cases.push_back({"deep_imports", "import \"chain0.ear\"\n", "imports are nested more than"});
+  write(dir / "cycle_a.ear", "import \"cycle_b.ear\"\n");
+  write(dir / "cycle_b.ear", "import \"cycle_a.ear\"\n");
+  cases.push_back({"import_cycle", "import \"cycle_a.ear\"\n", "import cycle: "});
+
+  for (const Hostile& h : cases) {
+    SCOPED_TRACE(h.name);
+    std::string script = write(dir / (std::string(h.name) + ".ear"), h.script);
+    fs::path out = dir / (std::string(h.name) + ".glb");
+    test::ChildResult r = test::runChild({"build", script, "-o", out.string()}, {}, 60);
+    EXPECT_FALSE(r.timedOut);
+    EXPECT_EQ(r.status, 1) << r.err.substr(0, 2000);
+    EXPECT_NE(r.err.find(h.message), std::string::npos) << r.err.substr(0, 2000);
+    EXPECT_FALSE(fs::exists(out));
+    EXPECT_LT(r.seconds, test::kSanitized ? 60 : 10);
+    if (!test::kSanitized) EXPECT_LT(r.maxRssMb, 1024);
+  }
+}
+
+TEST(Reliability, AHundredMegabyteInputIsRefusedWithoutReadingIt) {
+  fs::path dir = outDir("big-input");
+  fs::path big = dir / "big.ear";
+  {
+    std::ofstream f(big, std::ios::binary);
+    std::string line(1023, ' ');
+    line += '\n';
+    for (int i = 0; i < 100 * 1024; ++i) f << line;
+  }
+  ASSERT_EQ(fs::file_size(big), 100u << 20);
+  test::ChildResult r = test::runChild({"build", big.string(), "-o", (dir / "big.glb").string()}, {}, 60);
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_NE(r.err.find("larger than 16 MiB"), std::string::npos) << r.err;
+  EXPECT_LT(r.seconds, 5);
+  if (!test::kSanitized) EXPECT_LT(r.maxRssMb, 200);
+  fs::remove(big);
+}
+
+// ---- determinism ------------------------------------------------------------------
+
+TEST(Reliability, OutputsAreByteIdenticalAcrossRunsAndThreadCounts) {
+  fs::path dir = outDir("determinism");
+  std::string ear = std::string(PINNA_SOURCE_DIR) + "/models/ear.ear";
+  for (const char* ext : {".glb", ".stl", ".obj", ".ply"}) {
+    SCOPED_TRACE(ext);
+    std::string first;
+    for (const char* threads : {"1", "2", "7"}) {
+      fs::path out = dir / (std::string("ear-") + threads + ext);
+      test::ChildResult r =
+          test::runChild({"build", ear, "-o", out.string(), "--quality", "preview", "--threads", threads});
+      ASSERT_EQ(r.status, 0) << r.err;
+      std::string bytes = test::readText(out.string());
+      ASSERT_GT(bytes.size(), 1000u);
+      if (first.empty()) first = bytes;
+      EXPECT_TRUE(bytes == first) << "threads " << threads << " gave different bytes";
+    }
+  }
+  // Final quality (blend fairing and subdivision) too, serial against parallel.
+  std::string a, b;
+  for (const char* threads : {"1", "2"}) {
+    fs::path out = dir / (std::string("final-") + threads + ".glb");
+    test::ChildResult r = test::runChild({"build", ear, "-o", out.string(), "--threads", threads});
+    ASSERT_EQ(r.status, 0) << r.err;
+    (a.empty() ? a : b) = test::readText(out.string());
+  }
+  EXPECT_TRUE(a == b) << "final quality differs between 1 and 2 threads";
+}
+
+// ---- every shipped model ---------------------------------------------------------------
+
+TEST(Reliability, EveryModelBuildsToAValidWatertightFile) {
+  fs::path dir = outDir("models");
+  fs::path tools = fs::path(PINNA_BUILD_DIR) / "tools/node_modules";
+  ASSERT_TRUE(fs::exists(tools / "gltf-validator")) << "the glTF validator is not installed; scripts/deps installs it";
+  int models = 0;
+  for (const auto& e : fs::recursive_directory_iterator(fs::path(PINNA_SOURCE_DIR) / "models")) {
+    if (e.path().extension() != ".ear") continue;
+    ++models;
+    std::string stem = fs::relative(e.path(), fs::path(PINNA_SOURCE_DIR) / "models").replace_extension().string();
+    std::replace(stem.begin(), stem.end(), '/', '-');
+    SCOPED_TRACE(stem);
+    fs::path glb = dir / (stem + ".glb"), stl = dir / (stem + ".stl");
+    test::ChildResult r = test::runChild({"build", e.path().string(), "-o", glb.string()});
+    ASSERT_EQ(r.status, 0) << r.err;
+    ASSERT_EQ(test::runChild({"build", e.path().string(), "-o", stl.string()}).status, 0);
+    // The Khronos validator: no errors, no warnings.
+    std::string cmd = "NODE_PATH=" + tools.string() + " node " + PINNA_SOURCE_DIR + "/tests/tools/validate_gltf.js " +
+                      glb.string() + " 2>&1";
+    FILE* p = popen(cmd.c_str(), "r");
+    ASSERT_NE(p, nullptr);
+    std::string report;
+    char buf[4096];
+    for (size_t n; (n = fread(buf, 1, sizeof buf, p)) > 0;) report.append(buf, n);
+    EXPECT_EQ(pclose(p), 0) << report;
+    EXPECT_NE(report.find("errors=0 warnings=0"), std::string::npos) << report;
+    // Closed, manifold, outward, one piece, no crossing triangles: checked on the bytes.
+    for (const fs::path& file : {glb, stl}) {
+      test::Soup soup;
+      std::string why;
+      std::string bytes = test::readText(file.string());
+      bool read = file.extension() == ".glb" ? test::readGlbSoup(bytes, soup, why) : test::readStlSoup(bytes, soup, why);
+      ASSERT_TRUE(read) << file << ": " << why;
+      test::SolidReport rep = test::checkSoup(soup);
+      EXPECT_TRUE(rep.ok()) << file << ": " << rep.problem;
+      EXPECT_TRUE(rep.closed && rep.manifold && rep.oriented) << file;
+      EXPECT_FALSE(rep.selfIntersecting) << file;
+      EXPECT_EQ(rep.components, 1u) << file;
+      EXPECT_GT(rep.volume, 0) << file;
+    }
+  }
+  EXPECT_GE(models, 2);
+}
+
+// The checker itself must find what it claims to: an open, a flipped, a
+// two-piece and a crossing mesh each fail.
+TEST(Reliability, TheIndependentCheckerCatchesBrokenSolids) {
+  auto tetra = [](double dx) {
+    test::Soup s;
+    s.points = {{0 + dx, 0, 0}, {1 + dx, 0, 0}, {0 + dx, 1, 0}, {0 + dx, 0, 1}};
+    s.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+    return s;
+  };
+  auto join = [](test::Soup a, const test::Soup& b) {
+    uint32_t base = static_cast<uint32_t>(a.points.size());
+    a.points.insert(a.points.end(), b.points.begin(), b.points.end());
+    for (auto t : b.triangles) a.triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
+    return a;
+  };
+  test::SolidReport good = test::checkSoup(tetra(0));
+  EXPECT_TRUE(good.ok()) << good.problem;
+  EXPECT_NEAR(good.volume, 1.0 / 6, 1e-12);
+  test::Soup open = tetra(0);
+  open.triangles.pop_back();
+  EXPECT_FALSE(test::checkSoup(open).closed);
+  test::Soup flipped = tetra(0);
+  std::swap(flipped.triangles[0][1], flipped.triangles[0][2]);
+  EXPECT_FALSE(test::checkSoup(flipped).oriented);
+  test::Soup inward = tetra(0);
+  for (auto& t : inward.triangles) std::swap(t[1], t[2]);
+  EXPECT_LT(test::checkSoup(inward).volume, 0);
+  EXPECT_FALSE(test::checkSoup(inward).ok());
+  EXPECT_EQ(test::checkSoup(join(tetra(0), tetra(5))).components, 2u);
+  // (Faces that overlap in one plane are not looked for: the shifted copy
+  // is moved off every plane of the first.)
+  auto shifted = tetra(0);
+  for (auto& p : shifted.points) p = {p[0] + 0.2, p[1] + 0.15, p[2] + 0.1};
+  EXPECT_TRUE(test::checkSoup(join(tetra(0), shifted)).selfIntersecting);
+  EXPECT_FALSE(test::checkSoup(join(tetra(0), tetra(1.5))).selfIntersecting);
+}
+
+}  // namespace
+}  // namespace pinna
