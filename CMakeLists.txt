@@ -89,8 +89,12 @@ add_library(pinna_build STATIC src/build/build.cpp)
 target_link_libraries(pinna_build PUBLIC pinna_eval pinna_sweep pinna_export PRIVATE pinna_kernel pinna_smooth
                       pinna_warnings)
 
+find_package(nlohmann_json 3 REQUIRED)
+add_library(pinna_sample STATIC src/sample/population.cpp src/sample/sample.cpp)
+target_link_libraries(pinna_sample PUBLIC pinna_build PRIVATE nlohmann_json::nlohmann_json pinna_warnings)
+
 add_executable(pinna src/cli/main.cpp)
-target_link_libraries(pinna PRIVATE pinna_build pinna_render CLI11::CLI11 pinna_warnings)
+target_link_libraries(pinna PRIVATE pinna_build pinna_sample pinna_render CLI11::CLI11 pinna_warnings)
 
 if(PINNA_BUILD_TESTS)
   enable_testing()

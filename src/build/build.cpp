@@ -1,16 +1,15 @@
 #include "pinna/build.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <exception>
 #include <functional>
 #include <map>
 #include <new>
-#include <thread>
 
 #include "pinna/fault.hpp"
 #include "pinna/kernel.hpp"
+#include "pinna/parallel.hpp"
 #include "pinna/smooth.hpp"
 #include "pinna/sweep.hpp"
 
@@ -20,24 +19,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 double msSince(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
-
-// Runs fn(0) ... fn(n - 1) on up to `threads` threads. Each call must write
-// only its own slot, so the result does not depend on the thread count.
-template <typename Fn>
-void parallelFor(size_t n, int threads, Fn fn) {
-  size_t workers = std::min(n, static_cast<size_t>(std::max(1, threads)));
-  if (workers <= 1) {
-    for (size_t i = 0; i < n; ++i) fn(i);
-    return;
-  }
-  std::atomic<size_t> next{0};
-  std::vector<std::thread> pool;
-  for (size_t w = 0; w < workers; ++w)
-    pool.emplace_back([&] {
-      for (size_t i = next++; i < n; i = next++) fn(i);
-    });
-  for (std::thread& t : pool) t.join();
-}
 
 std::string withCommas(size_t n) {
   std::string s = std::to_string(n);
@@ -55,7 +36,7 @@ class Builder {
  public:
   Builder(const Scene& s, const BuildOptions& o, Diagnostics& d, BuildTimings& t, const std::vector<int>& roots)
       : scene_(s), opts_(o), diags_(d), t_(t), uses_(s.solids.size(), 0) {
-    threads_ = opts_.threads > 0 ? opts_.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    threads_ = resolveThreads(opts_.threads);
     for (const Solid& solid : s.solids)
       for (int in : solid.inputs) ++uses_[static_cast<size_t>(in)];
     for (int r : roots) ++uses_[static_cast<size_t>(r)];

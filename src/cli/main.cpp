@@ -9,11 +9,13 @@
 #include <filesystem>
 #include <iostream>
 #include <new>
+#include <unistd.h>
 
 #include "pinna/build.hpp"
 #include "pinna/eval.hpp"
 #include "pinna/export.hpp"
 #include "pinna/render.hpp"
+#include "pinna/sample.hpp"
 
 namespace {
 
@@ -26,6 +28,8 @@ struct Args {
   std::string quality = "final";
   std::string view = "lateral", size = "800x800";
   int threads = 0;
+  int count = 10;
+  uint64_t seed = 1;
 };
 
 using Clock = std::chrono::steady_clock;
@@ -229,6 +233,57 @@ int runRender(const Args& a) {
   return kExitOk;
 }
 
+int runSample(const Args& a) {
+  pinna::SampleOptions so;
+  pinna::EvalOptions eo;
+  if (!buildArgs(a, eo, so.build)) return kExitUsage;
+  if (a.count < 1 || a.count > 9999) {
+    std::cerr << "pinna: error: --count expects 1 to 9999, got " << a.count << "\n";
+    return kExitUsage;
+  }
+  so.script = a.file;
+  so.outDir = a.out;
+  so.count = a.count;
+  so.seed = a.seed;
+  so.defines = eo.defines;
+  const bool tty = isatty(2);
+  int failedEars = 0;
+  auto start = Clock::now();
+  std::vector<pinna::SampledEar> ears;
+  std::string err;
+  bool ok = pinna::sampleEars(so, ears, err, [&](const pinna::SampledEar& ear, int done) {
+    if (!ear.ok) {
+      ++failedEars;
+      if (tty) std::cerr << "\r\033[K";
+      std::cerr << ear.name << ": not built:\n" << ear.diagnostics;
+    }
+    char line[160];
+    std::snprintf(line, sizeof line, "sample: %d/%d ears, %d failed, %.1f s", done, so.count, failedEars,
+                  msSince(start) / 1000);
+    if (tty) std::cerr << "\r\033[K" << line << std::flush;
+    else std::cerr << line << " (" << ear.name << (ear.ok ? " built" : " failed") << ")\n";
+  });
+  if (tty) std::cerr << "\n";
+  if (!ok) {
+    std::cerr << err << "pinna: error: cannot sample: the script '" << a.file << "' must build\n";
+    return kExitScript;
+  }
+  bool internal = false;
+  std::string names;
+  for (const pinna::SampledEar& e : ears) {
+    if (e.ok) continue;
+    internal = internal || e.internal;
+    names += (names.empty() ? "" : ", ") + e.name;
+  }
+  std::printf("wrote %d of %d ears to %s in %.1f s\n", so.count - failedEars, so.count, a.out.c_str(),
+              msSince(start) / 1000);
+  if (failedEars) {
+    std::printf("failed: %s\n", names.c_str());
+    return internal ? kExitInternal : kExitScript;
+  }
+  return kExitOk;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -263,6 +318,18 @@ int main(int argc, char** argv) {
     cmdRender->add_option("--quality", render.quality, "final (default) or preview, for a script");
     cmdRender->add_option("--threads", render.threads, "threads to use; 0 (default) = one per core");
 
+    Args sample;
+    CLI::App* cmdSample = app.add_subcommand("sample", "draw ears from the CIPIC population, build each into DIR");
+    cmdSample->add_option("-o,--output", sample.out, "folder for ear-0001.glb, ear-0001.json, ...")->required();
+    cmdSample->add_option("--count", sample.count, "how many ears (default 10)");
+    cmdSample->add_option("--seed", sample.seed, "the sample's seed (default 1): the same seed, the same ears");
+    cmdSample->add_option("--model", sample.file, "the ear script (default models/ear.ear)");
+    cmdSample->add_option("-D", sample.defines, "override a param of every ear: -D name=value")->allow_extra_args(false);
+    cmdSample->add_option("--quality", sample.quality, "final (default) or preview");
+    cmdSample->add_option("--threads", sample.threads, "ears built at once; 0 (default) = one per core");
+    cmdSample->add_flag("--strict", sample.strict, "treat crimping as an error");
+    sample.file = "models/ear.ear";
+
     try {
       app.parse(argc, argv);
     } catch (const CLI::CallForHelp& e) {
@@ -276,6 +343,7 @@ int main(int argc, char** argv) {
     if (*cmdCheck) return runCheck(check);
     if (*cmdBuild) return runBuild(build);
     if (*cmdRender) return runRender(render);
+    if (*cmdSample) return runSample(sample);
     return kExitUsage;
   } catch (const std::bad_alloc&) {
     std::fprintf(stderr, "pinna: internal error: out of memory\n");

@@ -7,6 +7,7 @@
 #include <opensubdiv/far/topologyRefinerFactory.h>
 
 #include <memory>
+#include <mutex>
 
 #include "pinna/fault.hpp"
 
@@ -52,7 +53,8 @@ bool smoothMesh(const Mesh& in, const SmoothOptions& opts, Mesh& out, std::strin
   Sdc::SchemeType scheme = allTriangles ? Sdc::SCHEME_LOOP : Sdc::SCHEME_CATMARK;
   error.clear();
   osdError = &error;
-  Far::SetErrorCallback(onError);
+  static std::once_flag once;  // the callback is global; several threads may smooth at once
+  std::call_once(once, [] { Far::SetErrorCallback(onError); });
   std::unique_ptr<Far::TopologyRefiner> refiner(Far::TopologyRefinerFactory<Far::TopologyDescriptor>::Create(
       desc, Far::TopologyRefinerFactory<Far::TopologyDescriptor>::Options(scheme, sdc)));
   if (faultRequested("smooth", "osd")) Far::Error(Far::FAR_RUNTIME_ERROR, "a fault injected by PINNA_FAULT");

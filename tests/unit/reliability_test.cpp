@@ -5,6 +5,7 @@
 #include <sys/stat.h>
 
 #include <filesystem>
+#include <cstdio>
 #include <fstream>
 
 #include "../support/process.hpp"
@@ -217,6 +218,7 @@ TEST(Reliability, HostileScriptsStopFastInLittleMemory) {
     EXPECT_FALSE(fs::exists(out));
     EXPECT_LT(r.seconds, test::kSanitized ? 60 : 10);
     if (!test::kSanitized) EXPECT_LT(r.maxRssMb, 1024);
+    std::printf("  %-18s %6.2f s %6ld MB\n", h.name, r.seconds, r.maxRssMb);
   }
 }
 
