@@ -130,8 +130,13 @@ bool readGltf(const std::string& path, Mesh& out, std::string& error) {
   tinygltf::Model gm;
   std::string warn;
   bool binary = path.size() >= 4 && path.compare(path.size() - 4, 4, ".glb") == 0;
-  bool ok = binary ? loader.LoadBinaryFromFile(&gm, &error, &warn, path)
-                   : loader.LoadASCIIFromFile(&gm, &error, &warn, path);
+  bool ok = false;
+  try {
+    ok = binary ? loader.LoadBinaryFromFile(&gm, &error, &warn, path) : loader.LoadASCIIFromFile(&gm, &error, &warn, path);
+  } catch (const std::exception& e) {  // a hostile file must not take the process down
+    error = std::string("tinygltf failed to read it: ") + e.what();
+    return false;
+  }
   if (!ok) {
     if (error.empty()) error = "not a readable glTF file";
     return false;

@@ -240,6 +240,27 @@ TEST(Reliability, AHundredMegabyteInputIsRefusedWithoutReadingIt) {
   fs::remove(big);
 }
 
+TEST(Reliability, BrokenGltfFilesAreRefusedCleanly) {
+  fs::path dir = outDir("broken-gltf");
+  std::string ear = test::readText(std::string(PINNA_SOURCE_DIR) + "/docs/images/ear-lateral.png");
+  std::vector<std::pair<std::string, std::string>> files = {
+      {"junk.glb", std::string(4000, '\x5a')},
+      {"header.glb", std::string("glTF\x02\x00\x00\x00\xff\xff\xff\x7f", 12)},
+      {"picture.glb", ear.substr(0, 5000)},
+      {"huge.gltf", R"({"asset":{"version":"2.0"},"buffers":[{"byteLength":999999999999}],"meshes":[]})"},
+      {"empty.gltf", ""},
+  };
+  for (const auto& [name, bytes] : files) {
+    SCOPED_TRACE(name);
+    std::string path = write(dir / name, bytes);
+    fs::path png = dir / (name + ".png");
+    test::ChildResult r = test::runChild({"render", path, "-o", png.string(), "--size", "32x32"}, {}, 30);
+    EXPECT_EQ(r.status, 1) << r.err;
+    EXPECT_NE(r.err.find(name + ": error:"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(png));
+  }
+}
+
 // ---- determinism ------------------------------------------------------------------
 
 TEST(Reliability, OutputsAreByteIdenticalAcrossRunsAndThreadCounts) {
