@@ -217,7 +217,9 @@ TEST(Reliability, HostileScriptsStopFastInLittleMemory) {
     EXPECT_NE(r.err.find(h.message), std::string::npos) << r.err.substr(0, 2000);
     EXPECT_FALSE(fs::exists(out));
     EXPECT_LT(r.seconds, test::kSanitized ? 60 : 10);
-    if (!test::kSanitized) EXPECT_LT(r.maxRssMb, 1024);
+    if (!test::kSanitized) {
+      EXPECT_LT(r.maxRssMb, 1024);
+    }
     std::printf("  %-18s %6.2f s %6ld MB\n", h.name, r.seconds, r.maxRssMb);
   }
 }
@@ -236,7 +238,9 @@ TEST(Reliability, AHundredMegabyteInputIsRefusedWithoutReadingIt) {
   EXPECT_EQ(r.status, 1) << r.err;
   EXPECT_NE(r.err.find("larger than 16 MiB"), std::string::npos) << r.err;
   EXPECT_LT(r.seconds, 5);
-  if (!test::kSanitized) EXPECT_LT(r.maxRssMb, 200);
+  if (!test::kSanitized) {
+    EXPECT_LT(r.maxRssMb, 200);
+  }
   fs::remove(big);
 }
 
