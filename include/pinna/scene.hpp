@@ -76,7 +76,7 @@ constexpr int kMaxSmoothLevel = 4;
 /// build's memory bounded whatever the script asks for.
 constexpr size_t kMaxSweepPoints = size_t(1) << 19;   // 524,288
 constexpr size_t kMaxScenePoints = size_t(1) << 20;   // 1,048,576
-constexpr size_t kMaxSmoothFaces = size_t(1) << 21;   // 2,097,152
+constexpr size_t kMaxSmoothFaces = size_t(1) << 23;   // 8,388,608
 
 struct Solid {
   enum class Kind { Sweep, Union, Blend, Difference, Smooth, Transform };

@@ -1,6 +1,7 @@
 // glTF reading and writing: the only file that sees tinygltf.
 #include <tiny_gltf.h>
 
+#include <algorithm>
 #include <cstring>
 #include <sstream>
 #include <stdexcept>
@@ -42,31 +43,54 @@ std::string encodeGltf(const ExportModel& model, bool binary) {
   tinygltf::Scene scene;
   scene.name = "pinna";
   for (const ExportNode& node : model.nodes) {
-    Mesh tri = triangulated(node.mesh);
+    bool allTriangles = std::all_of(node.mesh.faceSizes.begin(), node.mesh.faceSizes.end(), [](int32_t n) { return n == 3; });
+    Mesh split;
+    if (!allTriangles) split = triangulated(node.mesh);
+    const Mesh& tri = allTriangles ? node.mesh : split;
     std::vector<Vec3> normals = cornerNormals(tri, 50.0 * 3.14159265358979 / 180.0);
-    // One glTF vertex per (position, normal) pair, in first-use order.
+    // One glTF vertex per (position, normal) pair, in first-use order. Most
+    // positions have one normal; `more` holds the others (at crease corners).
     std::vector<float> pos, nrm;
     std::vector<uint32_t> idx;
-    std::map<std::pair<int32_t, std::array<float, 3>>, uint32_t> seen;
+    idx.reserve(tri.faceVerts.size());
+    const uint32_t none = UINT32_MAX;
+    std::vector<uint32_t> first(tri.positions.size(), none);
+    std::vector<std::vector<uint32_t>> more;
+    std::vector<uint32_t> moreOf(tri.positions.size(), none);
     float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
+    auto sameNormal = [&](uint32_t id, const std::array<float, 3>& nk) {
+      return nrm[3 * id] == nk[0] && nrm[3 * id + 1] == nk[1] && nrm[3 * id + 2] == nk[2];
+    };
     for (size_t c = 0; c < tri.faceVerts.size(); ++c) {
-      Vec3 g = toGltf(tri.positions[tri.faceVerts[c]]);
+      const auto v = static_cast<size_t>(tri.faceVerts[c]);
       Vec3 gn = glm::normalize(Vec3(normals[c].x, normals[c].z, -normals[c].y));
       std::array<float, 3> nk = {float(gn.x), float(gn.y), float(gn.z)};
-      auto key = std::make_pair(tri.faceVerts[c], nk);
-      auto it = seen.find(key);
-      if (it == seen.end()) {
-        uint32_t id = static_cast<uint32_t>(pos.size() / 3);
-        it = seen.emplace(key, id).first;
+      uint32_t found = none;
+      if (first[v] != none && sameNormal(first[v], nk)) found = first[v];
+      if (found == none && moreOf[v] != none)
+        for (uint32_t id : more[moreOf[v]])
+          if (sameNormal(id, nk)) found = id;
+      if (found == none) {
+        found = static_cast<uint32_t>(pos.size() / 3);
+        Vec3 g = toGltf(tri.positions[v]);
         for (int k = 0; k < 3; ++k) {
-          float v = float(g[k]);
-          pos.push_back(v);
-          lo[k] = std::min(lo[k], v);
-          hi[k] = std::max(hi[k], v);
+          float f = float(g[k]);
+          pos.push_back(f);
+          lo[k] = std::min(lo[k], f);
+          hi[k] = std::max(hi[k], f);
           nrm.push_back(nk[static_cast<size_t>(k)]);
         }
+        if (first[v] == none) {
+          first[v] = found;
+        } else {
+          if (moreOf[v] == none) {
+            moreOf[v] = static_cast<uint32_t>(more.size());
+            more.emplace_back();
+          }
+          more[moreOf[v]].push_back(found);
+        }
       }
-      idx.push_back(it->second);
+      idx.push_back(found);
     }
     if (idx.empty()) continue;
     auto addView = [&](size_t offset, size_t length, int target) {
@@ -115,7 +139,7 @@ std::string encodeGltf(const ExportModel& model, bool binary) {
     scene.nodes.push_back(static_cast<int>(gm.nodes.size()) - 1);
   }
   while (buffer.data.size() % 4) buffer.data.push_back(0);
-  if (!buffer.data.empty()) gm.buffers.push_back(buffer);
+  if (!buffer.data.empty()) gm.buffers.push_back(std::move(buffer));
   gm.scenes.push_back(scene);
   tinygltf::TinyGLTF writer;
   std::ostringstream os;

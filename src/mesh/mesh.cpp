@@ -133,6 +133,11 @@ Vec3 faceAreaVector(const Mesh& m, size_t at, int n) {
 }  // namespace
 
 std::vector<Vec3> cornerNormals(const Mesh& m, double creaseAngle) {
+  if (m.normals.size() == m.positions.size()) {  // the limit surface's own normals
+    std::vector<Vec3> out(m.faceVerts.size());
+    for (size_t c = 0; c < m.faceVerts.size(); ++c) out[c] = m.normals[static_cast<size_t>(m.faceVerts[c])];
+    return out;
+  }
   size_t nf = m.faceSizes.size();
   std::vector<Vec3> faceN(nf);
   std::vector<size_t> start(nf);
@@ -146,10 +151,6 @@ std::vector<Vec3> cornerNormals(const Mesh& m, double creaseAngle) {
   }
   double cosLimit = std::cos(creaseAngle);
   std::vector<Vec3> out(m.faceVerts.size());
-  if (m.normals.size() == m.positions.size()) {
-    for (size_t c = 0; c < m.faceVerts.size(); ++c) out[c] = m.normals[m.faceVerts[c]];
-    return out;
-  }
   for (size_t f = 0; f < nf; ++f) {
     Vec3 own = faceN[f];
     double ol = glm::length(own);
