@@ -107,3 +107,12 @@ if(PINNA_FUZZ)
   target_link_libraries(pinna_fuzz PRIVATE pinna_eval pinna_sweep)
   target_link_options(pinna_fuzz PRIVATE -fsanitize=fuzzer)
 endif()
+
+# Benchmarks (bench/run builds and runs them; not part of the tests).
+option(PINNA_BUILD_BENCH "Build the Google Benchmark programs in bench/" OFF)
+if(PINNA_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_executable(pinna_bench bench/pinna_bench.cpp)
+  target_link_libraries(pinna_bench PRIVATE pinna_build pinna_kernel pinna_smooth benchmark::benchmark pinna_warnings)
+  target_compile_definitions(pinna_bench PRIVATE PINNA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -36,6 +37,8 @@ inline ChildResult runChild(const std::vector<std::string>& args, const std::vec
   std::string outPath = base + ".out", errPath = base + ".err";
   ChildResult r;
   auto start = std::chrono::steady_clock::now();
+  std::fflush(stdout);  // else the child writes our buffered output again
+  std::fflush(stderr);
   pid_t pid = fork();
   if (pid == 0) {
     if (!freopen(outPath.c_str(), "w", stdout) || !freopen(errPath.c_str(), "w", stderr)) _exit(127);
