@@ -2,6 +2,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -74,12 +75,23 @@ std::string encodeObj(const ExportModel& model) {
   for (const ExportNode& n : model.nodes) {
     out += "o " + n.name + "\n";
     for (const Vec3& p : n.mesh.positions) appendf(out, "v %.6f %.6f %.6f\n", p.x, p.y, p.z);
-    size_t at = 0;
-    for (int32_t sz : n.mesh.faceSizes) {
-      out += "f";
-      for (int i = 0; i < sz; ++i) out += " " + std::to_string(base + static_cast<size_t>(n.mesh.faceVerts[at + i]));
-      out += "\n";
-      at += static_cast<size_t>(sz);
+    // Faces grouped by the swept part they came from (`g NAME`), in part order.
+    std::vector<size_t> start(n.mesh.faceSizes.size());
+    for (size_t f = 0, at = 0; f < start.size(); at += static_cast<size_t>(n.mesh.faceSizes[f]), ++f) start[f] = at;
+    auto partOf = [&](size_t f) { return n.mesh.facePart.empty() ? 0 : static_cast<size_t>(n.mesh.facePart[f]); };
+    size_t parts = std::max<size_t>(1, n.mesh.partNames.size());
+    for (size_t f = 0; f < start.size(); ++f) parts = std::max(parts, partOf(f) + 1);
+    for (size_t part = 0; part < parts; ++part) {
+      bool named = false;
+      for (size_t f = 0; f < start.size(); ++f) {
+        if (partOf(f) != part) continue;
+        if (!named && part < n.mesh.partNames.size()) out += "g " + n.mesh.partNames[part] + "\n";
+        named = true;
+        out += "f";
+        for (int i = 0; i < n.mesh.faceSizes[f]; ++i)
+          out += " " + std::to_string(base + static_cast<size_t>(n.mesh.faceVerts[start[f] + static_cast<size_t>(i)]));
+        out += "\n";
+      }
     }
     base += n.mesh.positions.size();
   }

@@ -42,6 +42,25 @@ ExportModel defaultEar() {
   return m;
 }
 
+TEST(Export, ObjGroupsFacesByPart) {
+  Mesh m;
+  m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  m.faceSizes = {3, 3, 3, 3};
+  m.faceVerts = {0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3};
+  m.facePart = {1, 0, 1, 0};
+  m.partNames = {"helix", "lobe"};
+  ExportModel model;
+  model.nodes.push_back({"ear", m});
+  std::string obj = encodeModel(model, Format::Obj);
+  // Each part's faces once, under its name, in part order.
+  size_t helix = obj.find("\ng helix\n"), lobe = obj.find("\ng lobe\n");
+  ASSERT_NE(helix, std::string::npos) << obj;
+  ASSERT_NE(lobe, std::string::npos) << obj;
+  EXPECT_LT(helix, lobe);
+  EXPECT_EQ(obj.substr(helix, lobe - helix), "\ng helix\nf 1 2 4\nf 2 3 4");
+  EXPECT_EQ(obj.substr(lobe), "\ng lobe\nf 1 3 2\nf 1 4 3\n");
+}
+
 TEST(Export, FormatsFromExtensions) {
   Format f;
   EXPECT_TRUE(formatFromPath("a/b.GLB", f));
