@@ -8,6 +8,8 @@
 #pragma once
 
 #include <cstdint>
+#include <set>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -16,6 +18,14 @@
 namespace pinna {
 
 using PartId = int32_t;
+
+/// An edge the script asked to keep sharp, by its two end positions (so it
+/// survives the renumbering of later joins), with its OpenSubdiv sharpness
+/// (0 smooth ... 10 infinitely sharp).
+struct Crease {
+  Vec3 a, b;
+  float sharpness = 10;
+};
 
 struct Mesh {
   std::vector<Vec3> positions;
@@ -26,6 +36,9 @@ struct Mesh {
   /// Optional unit normals, one per position (the limit normals after
   /// smoothing). Empty: normals come from the faces.
   std::vector<Vec3> normals;
+  /// Edges to keep sharp when smoothing; an entry whose positions are no
+  /// longer an edge (a later join split it) is ignored.
+  std::vector<Crease> creases;
 
   size_t faceCount() const { return faceSizes.size(); }
   /// Appends `other`, offsetting its indices and part ids.
@@ -69,12 +82,19 @@ struct MeshStats {
 
 MeshStats meshStats(const Mesh& m);
 
+/// The edges of `m` its creases name, as (smaller, larger) vertex index
+/// pairs in order, with their sharpness (the largest given) when asked.
+std::set<std::pair<int32_t, int32_t>> creaseEdges(const Mesh& m, std::vector<float>* sharpness = nullptr);
+
 /// The distribution of dihedral angles (between the normals of the two faces
 /// of each interior edge; 0 = flat), in degrees. Faces are triangulated
-/// first, so a quad's own fold counts too.
+/// first, so a quad's own fold counts too. Edges the mesh lists as creases
+/// are left out of the figures and counted apart, with their largest angle.
 struct DihedralStats {
   size_t edges = 0;
   double mean = 0, p99 = 0, p999 = 0, max = 0;
+  size_t creaseEdges = 0;
+  double creaseMax = 0;
 };
 DihedralStats dihedralStats(const Mesh& m);
 

@@ -71,6 +71,7 @@ struct SweepSettings {
 constexpr int kMinSamples = 3, kMaxSamples = 4096;
 constexpr int kMaxBetween = 1000;
 constexpr int kMaxSmoothLevel = 4;
+constexpr double kMaxCrease = 10;  // OpenSubdiv's infinitely sharp
 /// Limits on sizes (documented in grammar/README.md): points of one sweep and
 /// of all sweeps of a build, and faces a `smooth` may make. They keep a
 /// build's memory bounded whatever the script asks for.
@@ -92,6 +93,7 @@ struct Solid {
   // Union / Blend / Smooth / Transform
   std::vector<int> inputs;   // indices into Scene::solids, always smaller than this one's
   double radius = 0;         // Blend; Difference: rounding of the cut's rim (0 = sharp), mm
+  double crease = 0;         // Union, Difference: sharpness of the seam when smoothed (0 = smooth, 10 = sharp)
   int level = 0;             // Smooth
   Mat4 matrix{1.0};          // Transform, applied to positions in mm
 };

@@ -276,6 +276,12 @@ class Builder {
       }
     }
     acc.joined = true;
+    // Creases: the inputs' (by position: those the join left whole still
+    // match an edge) and, when asked for, this join's own seam.
+    std::vector<Crease> creases;
+    for (const Built& b : inputs) creases.insert(creases.end(), b.mesh.creases.begin(), b.mesh.creases.end());
+    if (s.crease > 0)
+      for (const SeamSegment& seg : ownSeam) creases.push_back({seg[0], seg[1], static_cast<float>(s.crease)});
     bool rounds = s.kind == Solid::Kind::Blend || (s.kind == Solid::Kind::Difference && s.radius > 0);
     if (rounds && opts_.quality == Quality::Final) {
       BlendOptions bo;
@@ -295,6 +301,7 @@ class Builder {
         return false;
       }
     }
+    acc.mesh.creases = std::move(creases);
     out = std::move(acc);
     return true;
   }

@@ -184,6 +184,9 @@ int runBuild(const Args& a) {
                   st.components == 1 ? "" : "s", st.volume, st.area);
       std::printf("  %s: dihedral angles over %zu edges: mean %.2f, p99 %.2f, p99.9 %.2f, max %.2f deg\n",
                   n.name.c_str(), dh.edges, dh.mean, dh.p99, dh.p999, dh.max);
+      if (dh.creaseEdges)
+        std::printf("  %s: %zu crease edges (left out above), largest angle %.2f deg\n", n.name.c_str(),
+                    dh.creaseEdges, dh.creaseMax);
     }
   }
   return kExitOk;

@@ -1097,15 +1097,29 @@ class Evaluator {
     return true;
   }
 
+  // `crease: S`, the sharpness a union or cut keeps along its seam when smoothed.
+  bool creaseArg(const Expr& e, Solid& s) {
+    const Expr* c = namedArg(e, "crease");
+    if (!c) return true;
+    if (!number(*c, kPlain, "the crease sharpness", s.crease)) return false;
+    if (s.crease < 0 || s.crease > kMaxCrease) {
+      diags_.error(c->range, "the crease sharpness must be from 0 (smooth) to 10 (sharp), found " + fmt(s.crease));
+      return false;
+    }
+    return true;
+  }
+
   Value evalUnion(const Expr& e) {
-    if (!checkArity(e, 2, SIZE_MAX)) return {};
+    if (!checkArity(e, 2, SIZE_MAX, {"crease"})) return {};
     Solid s;
     s.kind = Solid::Kind::Union;
-    for (const ExprPtr& a : e.args) {
+    for (size_t i = 0; i < e.args.size(); ++i) {
+      if (!e.argNames[i].empty()) continue;
       int idx;
-      if (!solidArg(*a, idx)) return {};
+      if (!solidArg(*e.args[i], idx)) return {};
       s.inputs.push_back(idx);
     }
+    if (!creaseArg(e, s)) return {};
     return addSolid(std::move(s), e.range);
   }
 
@@ -1133,7 +1147,7 @@ class Evaluator {
   }
 
   Value evalDifference(const Expr& e) {
-    if (!checkArity(e, 2, SIZE_MAX, {"radius"})) return {};
+    if (!checkArity(e, 2, SIZE_MAX, {"radius", "crease"})) return {};
     Solid s;
     s.kind = Solid::Kind::Difference;
     for (size_t i = 0; i < e.args.size(); ++i) {
@@ -1148,6 +1162,12 @@ class Evaluator {
         diags_.error(r->range, "the rounding radius must be positive, found " + fmt(s.radius) + " mm");
         return {};
       }
+    }
+    if (!creaseArg(e, s)) return {};
+    if (s.radius > 0 && s.crease > 0) {
+      diags_.error(namedArg(e, "crease")->range, "a cut cannot be both rounded and creased",
+                   "drop 'radius' to keep its rim sharp, or 'crease' to round it");
+      return {};
     }
     return addSolid(std::move(s), e.range);
   }

@@ -1,10 +1,11 @@
 #include "pinna/mesh.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
-#include <numeric>
 #include <functional>
+#include <numeric>
 #include <set>
 
 namespace pinna {
@@ -17,6 +18,7 @@ void Mesh::append(const Mesh& o) {
   for (int32_t v : o.faceVerts) faceVerts.push_back(v + vbase);
   for (PartId p : o.facePart) facePart.push_back(p + pbase);
   partNames.insert(partNames.end(), o.partNames.begin(), o.partNames.end());
+  creases.insert(creases.end(), o.creases.begin(), o.creases.end());
   bool bothNormals = normals.size() + o.normals.size() == positions.size();
   if (bothNormals) normals.insert(normals.end(), o.normals.begin(), o.normals.end());
   else normals.clear();
@@ -27,6 +29,7 @@ Mesh triangulated(const Mesh& m) {
   t.positions = m.positions;
   t.partNames = m.partNames;
   t.normals = m.normals;
+  t.creases = m.creases;
   size_t at = 0;
   for (size_t f = 0; f < m.faceSizes.size(); ++f) {
     int n = m.faceSizes[f];
@@ -105,6 +108,10 @@ void canonicalOrder(Mesh& m) {
 Mesh transformed(const Mesh& m, const Mat4& t) {
   Mesh r = m;
   for (Vec3& p : r.positions) p = Vec3(t * glm::dvec4(p, 1.0));
+  for (Crease& c : r.creases) {
+    c.a = Vec3(t * glm::dvec4(c.a, 1.0));
+    c.b = Vec3(t * glm::dvec4(c.b, 1.0));
+  }
   glm::dmat3 nm = glm::transpose(glm::inverse(glm::dmat3(t)));
   for (Vec3& n : r.normals) n = glm::normalize(nm * n);
   if (glm::determinant(glm::dmat3(t)) < 0) {
@@ -250,6 +257,38 @@ MeshStats meshStats(const Mesh& m) {
   return s;
 }
 
+std::set<std::pair<int32_t, int32_t>> creaseEdges(const Mesh& m, std::vector<float>* sharpness) {
+  std::set<std::pair<int32_t, int32_t>> out;
+  if (m.creases.empty()) return out;
+  // Vertices by exact position, and the mesh's edges.
+  std::map<std::array<double, 3>, int32_t> at;
+  for (size_t i = 0; i < m.positions.size(); ++i)
+    at.emplace(std::array<double, 3>{m.positions[i].x, m.positions[i].y, m.positions[i].z}, static_cast<int32_t>(i));
+  std::set<std::pair<int32_t, int32_t>> edges;
+  size_t k = 0;
+  for (int32_t n : m.faceSizes) {
+    for (int32_t i = 0; i < n; ++i) {
+      int32_t a = m.faceVerts[k + static_cast<size_t>(i)], b = m.faceVerts[k + static_cast<size_t>((i + 1) % n)];
+      edges.insert({std::min(a, b), std::max(a, b)});
+    }
+    k += static_cast<size_t>(n);
+  }
+  std::map<std::pair<int32_t, int32_t>, float> found;
+  for (const Crease& c : m.creases) {
+    auto ia = at.find({c.a.x, c.a.y, c.a.z}), ib = at.find({c.b.x, c.b.y, c.b.z});
+    if (ia == at.end() || ib == at.end()) continue;
+    std::pair<int32_t, int32_t> e{std::min(ia->second, ib->second), std::max(ia->second, ib->second)};
+    if (e.first == e.second || !edges.count(e)) continue;
+    float& s = found[e];
+    s = std::max(s, c.sharpness);
+  }
+  for (const auto& [e, s] : found) {
+    out.insert(e);
+    if (sharpness) sharpness->push_back(s);
+  }
+  return out;
+}
+
 DihedralStats dihedralStats(const Mesh& in) {
   Mesh m = triangulated(in);
   size_t nf = m.faceSizes.size();
@@ -265,13 +304,20 @@ DihedralStats dihedralStats(const Mesh& in) {
       edgeFaces[{std::min(a, b), std::max(a, b)}].push_back(f);
     }
   }
+  std::set<std::pair<int32_t, int32_t>> creased = creaseEdges(m);
   std::vector<double> angles;
+  DihedralStats st;
   for (const auto& [e, fs] : edgeFaces) {
     if (fs.size() != 2) continue;
     double c = std::clamp(glm::dot(fn[fs[0]], fn[fs[1]]), -1.0, 1.0);
-    angles.push_back(std::acos(c) * 180.0 / kPi);
+    double a = std::acos(c) * 180.0 / kPi;
+    if (creased.count(e)) {
+      ++st.creaseEdges;
+      st.creaseMax = std::max(st.creaseMax, a);
+      continue;
+    }
+    angles.push_back(a);
   }
-  DihedralStats st;
   st.edges = angles.size();
   if (angles.empty()) return st;
   std::sort(angles.begin(), angles.end());

@@ -8,6 +8,8 @@
 
 #include <memory>
 #include <mutex>
+#include <set>
+#include <vector>
 
 #include "pinna/fault.hpp"
 
@@ -48,6 +50,14 @@ bool smoothMesh(const Mesh& in, const SmoothOptions& opts, Mesh& out, std::strin
   desc.numFaces = static_cast<int>(in.faceSizes.size());
   desc.numVertsPerFace = in.faceSizes.data();
   desc.vertIndicesPerFace = in.faceVerts.data();
+  // The creases the script asked for, as OpenSubdiv edge sharpness.
+  std::vector<float> sharpness;
+  std::set<std::pair<int32_t, int32_t>> creased = creaseEdges(in, &sharpness);
+  std::vector<int> creasePairs;
+  for (const auto& [a, b] : creased) creasePairs.insert(creasePairs.end(), {a, b});
+  desc.numCreases = static_cast<int>(creased.size());
+  desc.creaseVertexIndexPairs = creasePairs.empty() ? nullptr : creasePairs.data();
+  desc.creaseWeights = sharpness.empty() ? nullptr : sharpness.data();
   Sdc::Options sdc;
   sdc.SetVtxBoundaryInterpolation(Sdc::Options::VTX_BOUNDARY_EDGE_ONLY);
   Sdc::SchemeType scheme = allTriangles ? Sdc::SCHEME_LOOP : Sdc::SCHEME_CATMARK;
@@ -94,6 +104,13 @@ bool smoothMesh(const Mesh& in, const SmoothOptions& opts, Mesh& out, std::strin
     Vec3 n = glm::cross(Vec3(du[i].x, du[i].y, du[i].z), Vec3(dv[i].x, dv[i].y, dv[i].z));
     double len = glm::length(n);
     out.normals.push_back(len > 0 ? n / len : Vec3(0, 0, 1));
+  }
+  // The refined creases, still sharp where their sharpness outlasted the levels.
+  for (int e = 0; e < last.GetNumEdges(); ++e) {
+    float sh = last.GetEdgeSharpness(e);
+    if (sh <= 0) continue;
+    Far::ConstIndexArray ev = last.GetEdgeVertices(e);
+    out.creases.push_back({out.positions[static_cast<size_t>(ev[0])], out.positions[static_cast<size_t>(ev[1])], sh});
   }
   for (int f = 0; f < last.GetNumFaces(); ++f) {
     Far::ConstIndexArray fv = last.GetFaceVertices(f);

@@ -1,5 +1,6 @@
 // The join stage: union, blend, difference, smooth, and the build of every model.
 #include <cmath>
+#include <glm/gtc/matrix_transform.hpp>
 #include <set>
 
 #include "pinna/build.hpp"
@@ -242,6 +243,40 @@ TEST(Smooth, KeepsClosednessAndConvergesToTheLimitSurface) {
   ASSERT_TRUE(smoothMesh(t, SmoothOptions{}, out, err)) << err;
   EXPECT_EQ(out.faceSizes[0], 3);
   EXPECT_TRUE(meshStats(out).closed());
+}
+
+TEST(Join, ACreasedSeamStaysSharpThroughSmoothing) {
+  Diagnostics d1, d2;
+  std::vector<ExportNode> sharp = build(crossing(3, 9, "flat", "smooth(union(a, b, crease: 10), level: 2)"), d1);
+  std::vector<ExportNode> soft = build(crossing(3, 9, "flat", "smooth(union(a, b), level: 2)"), d2);
+  ASSERT_EQ(sharp.size(), 1u) << d1.formatBrief();
+  ASSERT_EQ(soft.size(), 1u) << d2.formatBrief();
+  DihedralStats s = dihedralStats(sharp[0].mesh), t = dihedralStats(soft[0].mesh);
+  // The seam's edges are kept as creases: refined along the seam, still folded
+  // at about the cylinders' right angle, and left out of the other figures.
+  EXPECT_GT(s.creaseEdges, 500u);
+  EXPECT_GT(s.creaseMax, 70);
+  EXPECT_EQ(t.creaseEdges, 0u);
+  // Without the crease the seam was smoothed. (Equal cylinders touch
+  // tangentially at two points, where a few needle faces keep a spike: the
+  // percentile, not the maximum, shows the seam.)
+  EXPECT_LT(t.p999, s.creaseMax - 20);
+  EXPECT_TRUE(meshStats(sharp[0].mesh).closed());
+  // A mirror carries the creases with the surface.
+  Mesh m = transformed(sharp[0].mesh, glm::scale(Mat4(1.0), Vec3(1, -1, 1)));
+  EXPECT_EQ(creaseEdges(m).size(), s.creaseEdges);
+}
+
+TEST(Join, CreaseArgumentsAreChecked) {
+  const std::string two = test::kPrefix + std::string("part a = sweep p {\n key 0 s\n key 1 s\n}\npart b = translate(a, (1, 0, 0))\n");
+  Diagnostics d;
+  Scene sc = test::evalString(two + "part c = union(a, b, crease: 3)\n", d);
+  ASSERT_FALSE(d.hasErrors()) << d.formatBrief();
+  EXPECT_EQ(sc.solids.back().crease, 3);
+  test::expectError(two + "part c = union(a, b, crease: 11)\n", "18:30", "from 0 (smooth) to 10 (sharp)");
+  test::expectError(two + "part c = union(a, b, crease: 2 mm)\n", "18:30", "plain number");
+  test::expectError(two + "part c = difference(a, b, radius: 1 mm, crease: 2)\n", "18:49", "both rounded and creased");
+  test::expectError(two + "part c = blend(a, b, radius: 1 mm, crease: 2)\n", "18:36", "no argument named 'crease'");
 }
 
 TEST(Build, TheLeftEarIsTheMirroredRightEar) {
