@@ -90,11 +90,15 @@ target_link_libraries(pinna_build PUBLIC pinna_eval pinna_sweep pinna_export PRI
                       pinna_warnings)
 
 find_package(nlohmann_json 3 REQUIRED)
-add_library(pinna_sample STATIC src/sample/population.cpp src/sample/sample.cpp)
-target_link_libraries(pinna_sample PUBLIC pinna_build PRIVATE nlohmann_json::nlohmann_json pinna_warnings)
+# CIPIC measures: the population and measuring a built surface.
+add_library(pinna_measure STATIC src/measure/measure.cpp src/sample/population.cpp)
+target_link_libraries(pinna_measure PUBLIC pinna_mesh PRIVATE pinna_warnings)
+
+add_library(pinna_sample STATIC src/sample/sample.cpp)
+target_link_libraries(pinna_sample PUBLIC pinna_build pinna_measure PRIVATE nlohmann_json::nlohmann_json pinna_warnings)
 
 add_executable(pinna src/cli/main.cpp)
-target_link_libraries(pinna PRIVATE pinna_build pinna_sample pinna_render CLI11::CLI11 pinna_warnings)
+target_link_libraries(pinna PRIVATE pinna_build pinna_sample pinna_measure pinna_render CLI11::CLI11 pinna_warnings)
 
 if(PINNA_BUILD_TESTS)
   enable_testing()

@@ -7,6 +7,7 @@
 // atomically: a temporary file in the same folder, then a rename.
 #pragma once
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,10 @@ struct ExportNode {
 
 struct ExportModel {
   std::vector<ExportNode> nodes;
+  /// Named points in mm (the script's landmarks); glTF carries them in the
+  /// scene's extras, {"pinna_landmarks": {"NAME": [x, y, z], ...}}, in glTF
+  /// axes and metres, so `pinna measure` can read a built file on its own.
+  std::map<std::string, Vec3> landmarks;
 };
 
 /// The format named by a path's extension; false if it names none.
@@ -43,6 +48,7 @@ bool writeFileAtomic(const std::string& path, const std::string& bytes, std::str
 
 /// Reads the triangles of every mesh of a .glb or .gltf file into one Mesh in
 /// model axes and mm (the inverse of toGltf). False (with `error`) on failure.
-bool readGltf(const std::string& path, Mesh& out, std::string& error);
+bool readGltf(const std::string& path, Mesh& out, std::string& error,
+              std::map<std::string, Vec3>* landmarks = nullptr);
 
 }  // namespace pinna

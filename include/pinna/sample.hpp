@@ -2,8 +2,8 @@
 //
 // Consumes an ear script whose params include CIPIC measures (d5, theta1,
 // ...); produces, for each drawn ear, DIR/ear-NNNN.glb and DIR/ear-NNNN.json
-// (the seed, the index, the requested measures and which of them the script
-// takes as params). Ears are built in parallel, each alone: one that fails is
+// (the seed, the index, the requested measures, which of them the script
+// takes as params, and the measures taken on the built surface). Ears are built in parallel, each alone: one that fails is
 // reported by name and the others are kept. The same seed gives the same
 // bytes, whatever the thread count.
 #pragma once
@@ -15,6 +15,7 @@
 
 #include "pinna/build.hpp"
 #include "pinna/eval.hpp"
+#include "pinna/measure.hpp"
 #include "pinna/population.hpp"
 
 namespace pinna {
@@ -33,6 +34,7 @@ struct SampledEar {
   std::string name;              // "ear-0001"
   Measures requested{};
   std::vector<std::string> applied;  // measures the script takes as params
+  Measurement measured;              // on the built surface
   bool ok = false;
   bool internal = false;         // failed by pinna's fault, not the script's
   std::string diagnostics;       // what building it reported, for people

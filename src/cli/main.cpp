@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <exception>
 #include <filesystem>
+#include <map>
 #include <iostream>
 #include <new>
 #include <unistd.h>
@@ -14,6 +15,7 @@
 #include "pinna/build.hpp"
 #include "pinna/eval.hpp"
 #include "pinna/export.hpp"
+#include "pinna/measure.hpp"
 #include "pinna/render.hpp"
 #include "pinna/sample.hpp"
 
@@ -30,6 +32,7 @@ struct Args {
   int threads = 0;
   int count = 10;
   uint64_t seed = 1;
+  bool json = false;
 };
 
 using Clock = std::chrono::steady_clock;
@@ -103,7 +106,8 @@ bool buildArgs(const Args& a, pinna::EvalOptions& opts, pinna::BuildOptions& bo)
 // Evaluates and builds a script; false (after reporting) on errors.
 bool buildFile(const Args& a, const pinna::EvalOptions& opts, const pinna::BuildOptions& bo,
                pinna::Diagnostics& diags, std::vector<pinna::ExportNode>& nodes, double& tEval,
-               pinna::BuildTimings& t, pinna::SourceRange* exportAt = nullptr) {
+               pinna::BuildTimings& t, pinna::SourceRange* exportAt = nullptr,
+               std::map<std::string, pinna::Vec3>* landmarks = nullptr) {
   auto t0 = Clock::now();
   pinna::Scene scene;
   try {
@@ -115,6 +119,9 @@ bool buildFile(const Args& a, const pinna::EvalOptions& opts, const pinna::Build
   tEval = msSince(t0);
   if (diags.hasErrors()) return false;
   if (exportAt && !scene.exports.empty()) *exportAt = scene.exports.front().range;
+  if (landmarks)
+    for (const pinna::Landmark& l : scene.landmarks)
+      if (l.kind == pinna::Landmark::Kind::Point) (*landmarks)[l.name] = l.point;
   nodes = pinna::buildScene(scene, bo, diags, &t);
   if (diags.hasErrors()) return false;
   if (nodes.empty()) {
@@ -141,7 +148,7 @@ int runBuild(const Args& a) {
   double tEval = 0;
   pinna::BuildTimings t;
   pinna::SourceRange exportAt;
-  if (!buildFile(a, opts, bo, diags, model.nodes, tEval, t, &exportAt)) return failed(diags, a);
+  if (!buildFile(a, opts, bo, diags, model.nodes, tEval, t, &exportAt, &model.landmarks)) return failed(diags, a);
   auto t2 = Clock::now();
   std::string bytes;
   try {
@@ -236,6 +243,54 @@ int runRender(const Args& a) {
   return kExitOk;
 }
 
+int runMeasure(const Args& a) {
+  pinna::Mesh mesh;
+  std::map<std::string, pinna::Vec3> landmarks;
+  std::string ext = std::filesystem::path(a.file).extension().string();
+  if (ext == ".glb" || ext == ".gltf") {
+    std::string err;
+    if (!pinna::readGltf(a.file, mesh, err, &landmarks)) {
+      std::cerr << a.file << ": error: " << err << "\n";
+      return kExitScript;
+    }
+  } else {
+    pinna::EvalOptions opts;
+    pinna::BuildOptions bo;
+    if (!buildArgs(a, opts, bo)) return kExitUsage;
+    pinna::Diagnostics diags;
+    std::vector<pinna::ExportNode> nodes;
+    double tEval = 0;
+    pinna::BuildTimings t;
+    if (!buildFile(a, opts, bo, diags, nodes, tEval, t, nullptr, &landmarks)) return failed(diags, a);
+    report(diags, a);
+    for (const pinna::ExportNode& n : nodes) mesh.append(n.mesh);
+  }
+  pinna::Measurement m;
+  std::string err;
+  if (!pinna::measurePinna(mesh, landmarks, m, err)) {
+    std::cerr << a.file << ": error: cannot measure: " << err << "\n";
+    return kExitScript;
+  }
+  if (a.json) {
+    std::printf("%s\n", pinna::measurementJson(m).c_str());
+    return kExitOk;
+  }
+  std::printf("%s: %s ear\n", a.file.c_str(), m.right ? "right" : "left");
+  static const char* what[] = {"cavum concha height", "cymba concha height", "cavum concha width", "fossa height",
+                               "pinna height", "pinna width", "intertragal incisure width", "cavum concha depth",
+                               "pinna rotation", "pinna flare"};
+  for (int i = 0; i < pinna::kMeasureCount; ++i) {
+    const auto& v = m.value[static_cast<size_t>(i)];
+    if (v)
+      std::printf("  %-7s %8.2f %-3s  %s\n", pinna::kMeasureNames[static_cast<size_t>(i)], *v, pinna::measureUnit(i),
+                  what[i]);
+    else
+      std::printf("  %-7s %8s %-3s  %s: %s\n", pinna::kMeasureNames[static_cast<size_t>(i)], "-", "", what[i],
+                  m.why[static_cast<size_t>(i)].c_str());
+  }
+  return kExitOk;
+}
+
 int runSample(const Args& a) {
   pinna::SampleOptions so;
   pinna::EvalOptions eo;
@@ -321,6 +376,13 @@ int main(int argc, char** argv) {
     cmdRender->add_option("--quality", render.quality, "final (default) or preview, for a script");
     cmdRender->add_option("--threads", render.threads, "threads to use; 0 (default) = one per core");
 
+    Args measure;
+    CLI::App* cmdMeasure = app.add_subcommand("measure", "the CIPIC pinna measurements of a script's ear or a .glb/.gltf");
+    cmdMeasure->add_option("file", measure.file, "the .ear script or glTF file")->required();
+    cmdMeasure->add_flag("--json", measure.json, "print one JSON object with the keys d1 ... d8, theta1, theta2");
+    cmdMeasure->add_option("-D", measure.defines, "override a param: -D name=value")->allow_extra_args(false);
+    cmdMeasure->add_option("--quality", measure.quality, "final (default) or preview, for a script");
+
     Args sample;
     CLI::App* cmdSample = app.add_subcommand("sample", "draw ears from the CIPIC population, build each into DIR");
     cmdSample->add_option("-o,--output", sample.out, "folder for ear-0001.glb, ear-0001.json, ...")->required();
@@ -347,6 +409,7 @@ int main(int argc, char** argv) {
     if (*cmdBuild) return runBuild(build);
     if (*cmdRender) return runRender(render);
     if (*cmdSample) return runSample(sample);
+    if (*cmdMeasure) return runMeasure(measure);
     return kExitUsage;
   } catch (const std::bad_alloc&) {
     std::fprintf(stderr, "pinna: internal error: out of memory\n");

@@ -140,6 +140,16 @@ std::string encodeGltf(const ExportModel& model, bool binary) {
   }
   while (buffer.data.size() % 4) buffer.data.push_back(0);
   if (!buffer.data.empty()) gm.buffers.push_back(std::move(buffer));
+  if (!model.landmarks.empty()) {
+    tinygltf::Value::Object points;
+    for (const auto& [name, p] : model.landmarks) {
+      Vec3 g = toGltf(p);
+      points[name] = tinygltf::Value(tinygltf::Value::Array{tinygltf::Value(g.x), tinygltf::Value(g.y), tinygltf::Value(g.z)});
+    }
+    tinygltf::Value::Object extras;
+    extras["pinna_landmarks"] = tinygltf::Value(points);
+    scene.extras = tinygltf::Value(extras);
+  }
   gm.scenes.push_back(scene);
   tinygltf::TinyGLTF writer;
   std::ostringstream os;
@@ -149,7 +159,7 @@ std::string encodeGltf(const ExportModel& model, bool binary) {
   return os.str();
 }
 
-bool readGltf(const std::string& path, Mesh& out, std::string& error) {
+bool readGltf(const std::string& path, Mesh& out, std::string& error, std::map<std::string, Vec3>* landmarks) {
   tinygltf::TinyGLTF loader;
   tinygltf::Model gm;
   std::string warn;
@@ -232,6 +242,17 @@ bool readGltf(const std::string& path, Mesh& out, std::string& error) {
   if (out.faceSizes.empty()) {
     error = "the file holds no triangles";
     return false;
+  }
+  if (landmarks && !gm.scenes.empty() && gm.scenes[0].extras.IsObject() && gm.scenes[0].extras.Has("pinna_landmarks")) {
+    const tinygltf::Value& points = gm.scenes[0].extras.Get("pinna_landmarks");
+    if (points.IsObject())
+      for (const std::string& name : points.Keys()) {
+        const tinygltf::Value& v = points.Get(name);
+        if (!v.IsArray() || v.ArrayLen() != 3 || !v.Get(0).IsNumber() || !v.Get(1).IsNumber() || !v.Get(2).IsNumber())
+          continue;
+        (*landmarks)[name] = fromGltf(Vec3(v.Get(0).GetNumberAsDouble(), v.Get(1).GetNumberAsDouble(),
+                                           v.Get(2).GetNumberAsDouble()));
+      }
   }
   return true;
 }

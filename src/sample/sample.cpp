@@ -50,6 +50,12 @@ void buildEar(const SampleOptions& opts, const std::vector<bool>& declared, Samp
     }
     if (!diags.hasErrors() && model.nodes.empty()) diags.error({}, "the script makes no part to write");
     if (!diags.hasErrors()) {
+      for (const Landmark& l : scene.landmarks)
+        if (l.kind == Landmark::Kind::Point) model.landmarks[l.name] = l.point;
+      Mesh all;
+      for (const ExportNode& n : model.nodes) all.append(n.mesh);
+      std::string why;
+      if (!measurePinna(all, model.landmarks, ear.measured, why)) ear.measured = Measurement{};
       std::string bytes = encodeModel(model, Format::Glb), err;
       std::filesystem::path dir(opts.outDir);
       if (!writeFileAtomic((dir / (ear.name + ".glb")).string(), bytes, err) ||
@@ -81,6 +87,12 @@ std::string sampledEarJson(const SampleOptions& opts, const SampledEar& ear) {
   for (int i = 0; i < kMeasureCount; ++i)
     req[kMeasureNames[static_cast<size_t>(i)]] = rounded(ear.requested[static_cast<size_t>(i)]);
   j["requested"] = req;
+  nlohmann::ordered_json measured;
+  for (int i = 0; i < kMeasureCount; ++i) {
+    const auto& v = ear.measured.value[static_cast<size_t>(i)];
+    measured[kMeasureNames[static_cast<size_t>(i)]] = v ? nlohmann::ordered_json(rounded(*v)) : nlohmann::ordered_json();
+  }
+  j["measured"] = measured;
   j["units"] = {{"d1-d8", "mm"}, {"theta1-theta2", "deg"}};
   j["applied"] = ear.applied;
   return j.dump(2) + "\n";

@@ -1,0 +1,56 @@
+// pinna — CIPIC pinna measurements taken on a built surface.
+//
+// Consumes a closed mesh in model axes and mm (x forward, y toward the left
+// of the head, z up; the head's surface is the plane y = 0) and the script's
+// point landmarks; produces the ten CIPIC measures (population.hpp), each
+// either measured or absent with the reason. Everything is measured on the
+// mesh; landmarks only say where to look (the canal entrance).
+//
+// The pinna is the part of the surface more than 1 mm outside the head plane,
+// on the side where the ear stands out (a right ear toward -y, a left toward
+// +y: the side whose silhouette is the smaller, a block of the head being
+// wider than the ear), seen in the lateral view (its x-z projection):
+//   theta1, d5  the pinna axis runs from the landmark `axis_bottom` to
+//               `axis_top` when the script has them (CIPIC draws it through
+//               the concha), else along the silhouette's largest extent (its
+//               diameter); theta1 is its angle from the vertical, positive
+//               when the top leans back (-x); d5 the silhouette's extent
+//               along it;
+//   d6          the silhouette's extent across that axis;
+//   theta2, d8  in the horizontal section through the landmark
+//               `canal_entrance` (its height and its x): the rim line is
+//               the outer supporting line of the section that spans the
+//               canal (touching the helix behind and the tragus in front);
+//               theta2 is its angle to the head plane, d8 the depth below it
+//               of the deepest point of the section between those two
+//               touching points, down to 0.5 mm into the head plane (deeper
+//               is the canal's inside).
+// d1-d4, d3 and d7 need the concha's features (crura, incisure) found on the
+// surface; they are not measured yet and come back absent.
+#pragma once
+
+#include <array>
+#include <map>
+#include <optional>
+#include <string>
+
+#include "pinna/mesh.hpp"
+#include "pinna/population.hpp"
+
+namespace pinna {
+
+struct Measurement {
+  std::array<std::optional<double>, kMeasureCount> value;  // mm or degrees, in kMeasureNames order
+  std::array<std::string, kMeasureCount> why;              // for an absent value: why
+  bool right = true;                                       // which ear the surface is
+};
+
+/// Measures `mesh`; false (with `error`) when it has no pinna outside the
+/// head plane. `landmarks` are the script's point landmarks in mm.
+bool measurePinna(const Mesh& mesh, const std::map<std::string, Vec3>& landmarks, Measurement& out,
+                  std::string& error);
+
+/// {"d1": ..., ..., "theta2": ...}: exactly the ten keys, null when absent.
+std::string measurementJson(const Measurement& m);
+
+}  // namespace pinna

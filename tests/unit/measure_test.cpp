@@ -1,0 +1,136 @@
+// `pinna measure` on synthetic shapes whose answers are known.
+#include <cmath>
+#include <filesystem>
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "../support/process.hpp"
+#include "pinna/measure.hpp"
+#include "test_util.hpp"
+
+namespace pinna {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A closed prism: the polygon `ring` in the x-z plane, from y0 to y1.
+Mesh prism(const std::vector<Vec2>& ring, double y0, double y1) {
+  Mesh m;
+  const int n = static_cast<int>(ring.size());
+  for (const Vec2& p : ring) m.positions.push_back({p.x, y0, p.y});
+  for (const Vec2& p : ring) m.positions.push_back({p.x, y1, p.y});
+  for (int i = 0; i < n; ++i) {
+    int j = (i + 1) % n;
+    m.faceSizes.push_back(4);
+    m.faceVerts.insert(m.faceVerts.end(), {i, j, n + j, n + i});
+  }
+  m.faceSizes.push_back(n);
+  for (int i = n - 1; i >= 0; --i) m.faceVerts.push_back(i);
+  m.faceSizes.push_back(n);
+  for (int i = 0; i < n; ++i) m.faceVerts.push_back(n + i);
+  m.facePart.assign(m.faceSizes.size(), 0);
+  m.partNames = {"shape"};
+  return triangulated(m);
+}
+
+std::vector<Vec2> ellipse(double a, double b, int n = 720) {
+  std::vector<Vec2> r;
+  for (int i = 0; i < n; ++i) {
+    double t = 2 * kPi * i / n;
+    r.push_back({b * std::cos(t), a * std::sin(t)});  // x across, z along: a is the height
+  }
+  return r;
+}
+
+Mesh rotatedY(const Mesh& m, double deg) {
+  return transformed(m, glm::rotate(Mat4(1.0), glm::radians(deg), Vec3(0, 1, 0)));
+}
+
+TEST(Measure, AnEllipticPlateGivesItsAxesAndTilt) {
+  // A 64 x 30 mm elliptic plate 3 mm thick standing 2-5 mm out of the head
+  // plane (a right ear: -y), its top leaning 18 degrees back.
+  Mesh plate = rotatedY(prism(ellipse(32, 15), -5, -2), -18);  // about +y, -18 degrees takes the top toward -x
+  Measurement m;
+  std::string err;
+  ASSERT_TRUE(measurePinna(plate, {}, m, err)) << err;
+  EXPECT_TRUE(m.right);
+  ASSERT_TRUE(m.value[4] && m.value[5] && m.value[8]);
+  EXPECT_NEAR(*m.value[4], 64, 0.05);
+  EXPECT_NEAR(*m.value[5], 30, 0.05);
+  EXPECT_NEAR(*m.value[8], 18, 0.05);
+  // Without the canal landmark there is no section, and the concha's features are not measured.
+  EXPECT_FALSE(m.value[7]);
+  EXPECT_FALSE(m.value[9]);
+  EXPECT_FALSE(m.value[0]);
+  EXPECT_NE(m.why[7].find("canal_entrance"), std::string::npos);
+  // Axis landmarks take the axis from the script: across the plate, d5 is its width.
+  Measurement across;
+  ASSERT_TRUE(measurePinna(plate, {{"axis_top", glm::dvec3(glm::rotate(Mat4(1.0), glm::radians(-18.0), Vec3(0, 1, 0)) * glm::dvec4(10, 0, 0, 1))},
+                                   {"axis_bottom", Vec3(0)}},
+                           across, err));
+  EXPECT_NEAR(*across.value[4], 30, 0.05);
+  EXPECT_NEAR(*across.value[8], 18 - 90, 0.05);
+}
+
+TEST(Measure, AMirroredPlateIsALeftEarWithTheSameFigures) {
+  Mesh plate = rotatedY(prism(ellipse(30, 14), -6, -2), -25);
+  Mesh left = transformed(plate, glm::scale(Mat4(1.0), Vec3(1, -1, 1)));
+  Measurement r, l;
+  std::string err;
+  ASSERT_TRUE(measurePinna(plate, {}, r, err));
+  ASSERT_TRUE(measurePinna(left, {}, l, err));
+  EXPECT_TRUE(r.right);
+  EXPECT_FALSE(l.right);
+  EXPECT_NEAR(*l.value[4], *r.value[4], 1e-9);
+  EXPECT_NEAR(*l.value[8], *r.value[8], 1e-9);
+}
+
+TEST(Measure, AnInclinedSlabGivesFlareAndDepth) {
+  // A slab 3 mm thick, 30 mm long in x, 40 mm tall, hinged at its front edge
+  // (x = 10) on the head plane and flared back by 25 degrees; beside it, a
+  // wider block of head inside y > 0 that must be told apart.
+  std::vector<Vec2> rect = {{-20, -20}, {10, -20}, {10, 20}, {-20, 20}};
+  Mesh slab = prism(rect, -4.5, -1.5);
+  slab = transformed(slab, glm::translate(Mat4(1.0), Vec3(10, 0, 0)) *
+                               glm::rotate(Mat4(1.0), glm::radians(25.0), Vec3(0, 0, 1)) *
+                               glm::translate(Mat4(1.0), Vec3(-10, 0, 0)));
+  Mesh head = prism({{-40, -45}, {30, -45}, {30, 45}, {-40, 45}}, 0.5, 20);
+  Mesh both = slab;
+  both.append(head);
+  Measurement m;
+  std::string err;
+  ASSERT_TRUE(measurePinna(both, {{"canal_entrance", Vec3(-2, 0, 0)}}, m, err)) << err;
+  EXPECT_TRUE(m.right);
+  ASSERT_TRUE(m.value[9] && m.value[7]);
+  EXPECT_NEAR(*m.value[9], 25, 0.01);
+  EXPECT_NEAR(*m.value[7], 3, 0.01);  // the slab's inner face lies 3 mm under its outer face
+  // The head block, wider, is not the pinna: d5 is the slab's silhouette's
+  // diameter (a rectangle's is its diagonal), not the block's.
+  EXPECT_GT(*m.value[4], 45);
+  EXPECT_LT(*m.value[4], 55);
+}
+
+TEST(Measure, JsonHasExactlyTheTenKeys) {
+  Measurement m;
+  m.value[4] = 64.2;
+  EXPECT_EQ(measurementJson(m),
+            "{\"d1\": null, \"d2\": null, \"d3\": null, \"d4\": null, \"d5\": 64.20, \"d6\": null, \"d7\": null, "
+            "\"d8\": null, \"theta1\": null, \"theta2\": null}");
+}
+
+TEST(Measure, ABuiltFileMeasuresLikeItsScript) {
+  fs::path dir = fs::path(PINNA_BUILD_DIR) / "test-out" / "measure";
+  fs::create_directories(dir);
+  std::string ear = std::string(PINNA_SOURCE_DIR) + "/models/ear.ear", glb = (dir / "ear.glb").string();
+  test::ChildResult fromScript = test::runChild({"measure", ear, "--json", "--quality", "preview"});
+  ASSERT_EQ(fromScript.status, 0) << fromScript.err;
+  ASSERT_EQ(test::runChild({"build", ear, "-o", glb, "--quality", "preview"}).status, 0);
+  // The .glb carries the landmarks in its extras, so the file alone gives the same figures.
+  test::ChildResult fromFile = test::runChild({"measure", glb, "--json"});
+  ASSERT_EQ(fromFile.status, 0) << fromFile.err;
+  EXPECT_EQ(fromFile.out, fromScript.out);
+  EXPECT_NE(fromFile.out.find("\"theta2\": "), std::string::npos);
+  EXPECT_EQ(fromFile.out.find("\"theta2\": null"), std::string::npos) << fromFile.out;
+}
+
+}  // namespace
+}  // namespace pinna
