@@ -94,8 +94,9 @@ find_package(nlohmann_json 3 REQUIRED)
 add_library(pinna_measure STATIC src/measure/measure.cpp src/sample/population.cpp)
 target_link_libraries(pinna_measure PUBLIC pinna_mesh PRIVATE pinna_warnings)
 
-add_library(pinna_sample STATIC src/sample/sample.cpp)
-target_link_libraries(pinna_sample PUBLIC pinna_build pinna_measure PRIVATE nlohmann_json::nlohmann_json pinna_warnings)
+add_library(pinna_sample STATIC src/sample/sample.cpp src/sample/fit.cpp)
+target_link_libraries(pinna_sample PUBLIC pinna_build pinna_measure PRIVATE nlohmann_json::nlohmann_json Eigen3::Eigen
+                      pinna_warnings)
 
 add_executable(pinna src/cli/main.cpp)
 target_link_libraries(pinna PRIVATE pinna_build pinna_sample pinna_measure pinna_render CLI11::CLI11 pinna_warnings)

@@ -54,6 +54,12 @@ Mesh triangulated(const Mesh& m);
 /// then has the same arrays whatever order a library built it in.
 void canonicalOrder(Mesh& m);
 
+/// The mesh as a file of 32-bit floats holds it: positions rounded to float,
+/// vertices that then coincide merged (the first one's normal kept), and the
+/// faces that collapse (a sliver whose corners round together) dropped, so
+/// no written face repeats a vertex.
+Mesh weldedAsFloat(const Mesh& m);
+
 /// Moves every position by `t` (mm); flips the winding when det(t) < 0 so the
 /// faces stay CCW seen from outside.
 Mesh transformed(const Mesh& m, const Mat4& t);

@@ -3,7 +3,8 @@
 // Consumes an ear script whose params include CIPIC measures (d5, theta1,
 // ...); produces, for each drawn ear, DIR/ear-NNNN.glb and DIR/ear-NNNN.json
 // (the seed, the index, the requested measures, which of them the script
-// takes as params, and the measures taken on the built surface). Ears are built in parallel, each alone: one that fails is
+// takes as params, the params fitted so the surface measures as requested,
+// and the measures taken on the built surface). Ears are built in parallel, each alone: one that fails is
 // reported by name and the others are kept. The same seed gives the same
 // bytes, whatever the thread count.
 #pragma once
@@ -15,6 +16,7 @@
 
 #include "pinna/build.hpp"
 #include "pinna/eval.hpp"
+#include "pinna/fit.hpp"
 #include "pinna/measure.hpp"
 #include "pinna/population.hpp"
 
@@ -35,6 +37,7 @@ struct SampledEar {
   Measures requested{};
   std::vector<std::string> applied;  // measures the script takes as params
   Measurement measured;              // on the built surface
+  FitResult fit;                     // the script's params fitted to the requested measures
   bool ok = false;
   bool internal = false;         // failed by pinna's fault, not the script's
   std::string diagnostics;       // what building it reported, for people

@@ -15,6 +15,7 @@
 #include "pinna/build.hpp"
 #include "pinna/eval.hpp"
 #include "pinna/export.hpp"
+#include "pinna/fit.hpp"
 #include "pinna/measure.hpp"
 #include "pinna/render.hpp"
 #include "pinna/sample.hpp"
@@ -33,6 +34,7 @@ struct Args {
   int count = 10;
   uint64_t seed = 1;
   bool json = false;
+  bool noFit = false;
 };
 
 using Clock = std::chrono::steady_clock;
@@ -132,6 +134,58 @@ bool buildFile(const Args& a, const pinna::EvalOptions& opts, const pinna::Build
   return true;
 }
 
+// When -D sets params named like CIPIC measures, fits them so the built
+// surface measures as asked (preview builds), and replaces those -D values
+// with the fitted ones. False (after reporting) if a fitting build failed.
+bool fitDefines(const Args& a, pinna::EvalOptions& opts, std::map<int, double>& targets, bool& fitted,
+                pinna::FitResult& fit, int exitOnError[1]) {
+  fitted = false;
+  if (a.noFit) return true;
+  pinna::Diagnostics probe;
+  pinna::Scene scene = pinna::evaluateFile(a.file, opts, probe);
+  if (probe.hasErrors()) return true;  // the build reports it
+  targets = pinna::measureTargets(scene);
+  if (targets.empty()) return true;
+  pinna::EvalOptions base = opts;
+  base.defines.clear();
+  for (const pinna::Define& d : opts.defines) {
+    bool target = false;
+    for (const auto& [i, v] : targets) target = target || d.name == pinna::kMeasureNames[static_cast<size_t>(i)];
+    if (!target) base.defines.push_back(d);
+  }
+  pinna::Diagnostics diags;
+  pinna::FitOptions fo;
+  fo.threads = a.threads;
+  if (!pinna::fitToMeasures(a.file, base, targets, fo, fit, diags)) {
+    report(diags, a);
+    std::cerr << a.file << ": error: cannot fit the measures asked for: a fitting build failed\n";
+    exitOnError[0] = diags.hasInternalErrors() ? kExitInternal : kExitScript;
+    return false;
+  }
+  opts.defines = base.defines;
+  opts.defines.insert(opts.defines.end(), fit.defines.begin(), fit.defines.end());
+  fitted = true;
+  return true;
+}
+
+// Prints what was asked, what the surface measures, and the param that made it.
+void reportFit(const std::map<int, double>& targets, const pinna::FitResult& fit, const pinna::Measurement& final) {
+  std::printf("fitted to the surface in %d preview build%s%s:\n", fit.builds, fit.builds == 1 ? "" : "s",
+              fit.converged ? "" : " (not converged: the closest reached)");
+  for (const auto& [i, want] : targets) {
+    const auto& got = final.value[static_cast<size_t>(i)];
+    std::string param;
+    for (const pinna::Define& d : fit.defines)
+      if (d.name == pinna::kMeasureNames[static_cast<size_t>(i)]) param = d.value;
+    if (got)
+      std::printf("  %-7s asked %7.2f, measures %7.2f %s (param %s)\n", pinna::kMeasureNames[static_cast<size_t>(i)],
+                  want, *got, pinna::measureUnit(i), param.c_str());
+    else
+      std::printf("  %-7s asked %7.2f %s: not measured yet, so set as given\n",
+                  pinna::kMeasureNames[static_cast<size_t>(i)], want, pinna::measureUnit(i));
+  }
+}
+
 int runBuild(const Args& a) {
   pinna::Format format;
   if (!pinna::formatFromPath(a.out, format)) {
@@ -143,12 +197,24 @@ int runBuild(const Args& a) {
   pinna::BuildOptions bo;
   if (!buildArgs(a, opts, bo)) return kExitUsage;
   auto start = Clock::now();
+  std::map<int, double> targets;
+  pinna::FitResult fit;
+  bool fitted = false;
+  int fitExit[1] = {kExitScript};
+  if (!fitDefines(a, opts, targets, fitted, fit, fitExit)) return fitExit[0];
   pinna::Diagnostics diags;
   pinna::ExportModel model;
   double tEval = 0;
   pinna::BuildTimings t;
   pinna::SourceRange exportAt;
   if (!buildFile(a, opts, bo, diags, model.nodes, tEval, t, &exportAt, &model.landmarks)) return failed(diags, a);
+  if (fitted) {
+    pinna::Mesh all;
+    for (const pinna::ExportNode& n : model.nodes) all.append(n.mesh);
+    pinna::Measurement final;
+    std::string err;
+    if (pinna::measurePinna(all, model.landmarks, final, err)) reportFit(targets, fit, final);
+  }
   auto t2 = Clock::now();
   std::string bytes;
   try {
@@ -257,6 +323,11 @@ int runMeasure(const Args& a) {
     pinna::EvalOptions opts;
     pinna::BuildOptions bo;
     if (!buildArgs(a, opts, bo)) return kExitUsage;
+    std::map<int, double> targets;
+    pinna::FitResult fit;
+    bool fitted = false;
+    int fitExit[1] = {kExitScript};
+    if (!fitDefines(a, opts, targets, fitted, fit, fitExit)) return fitExit[0];
     pinna::Diagnostics diags;
     std::vector<pinna::ExportNode> nodes;
     double tEval = 0;
@@ -366,6 +437,8 @@ int main(int argc, char** argv) {
     cmdBuild->add_flag("--stats", build.stats, "print closedness, volume and dihedral angles of each output mesh");
     cmdBuild->add_option("--quality", build.quality, "final (default) or preview: no blend fairing, no subdivision");
     cmdBuild->add_option("--threads", build.threads, "threads to use; 0 (default) = one per core; the output is the same");
+    cmdBuild->add_flag("--no-fit", build.noFit,
+                       "take -D values of measure params (d5, theta1, ...) as they are, without fitting the surface to them");
 
     CLI::App* cmdRender = app.add_subcommand("render", "render a preview picture of a script or a .glb/.gltf");
     cmdRender->add_option("file", render.file, "the .ear script or glTF file")->required();
@@ -382,6 +455,7 @@ int main(int argc, char** argv) {
     cmdMeasure->add_flag("--json", measure.json, "print one JSON object with the keys d1 ... d8, theta1, theta2");
     cmdMeasure->add_option("-D", measure.defines, "override a param: -D name=value")->allow_extra_args(false);
     cmdMeasure->add_option("--quality", measure.quality, "final (default) or preview, for a script");
+    cmdMeasure->add_flag("--no-fit", measure.noFit, "take -D values of measure params as they are, without fitting");
 
     Args sample;
     CLI::App* cmdSample = app.add_subcommand("sample", "draw ears from the CIPIC population, build each into DIR");

@@ -120,8 +120,13 @@ std::string encodePly(const ExportModel& model) {
 
 }  // namespace
 
-std::string encodeModel(const ExportModel& model, Format format) {
+std::string encodeModel(const ExportModel& in, Format format) {
   injectAllocFault("encode");
+  // Every format stores floats (OBJ six decimals of a mm, finer than a float
+  // here): weld what rounds together, so no written face repeats a vertex.
+  ExportModel model;
+  model.landmarks = in.landmarks;
+  for (const ExportNode& n : in.nodes) model.nodes.push_back({n.name, weldedAsFloat(n.mesh)});
   switch (format) {
     case Format::Glb: return encodeGltf(model, true);
     case Format::Gltf: return encodeGltf(model, false);

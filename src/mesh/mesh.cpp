@@ -105,6 +105,38 @@ void canonicalOrder(Mesh& m) {
   }
 }
 
+Mesh weldedAsFloat(const Mesh& m) {
+  Mesh r;
+  r.partNames = m.partNames;
+  std::map<std::array<float, 3>, int32_t> ids;
+  std::vector<int32_t> remap(m.positions.size());
+  const bool normals = m.normals.size() == m.positions.size();
+  for (size_t i = 0; i < m.positions.size(); ++i) {
+    std::array<float, 3> f = {float(m.positions[i].x), float(m.positions[i].y), float(m.positions[i].z)};
+    auto [it, fresh] = ids.emplace(f, static_cast<int32_t>(r.positions.size()));
+    if (fresh) {
+      r.positions.emplace_back(f[0], f[1], f[2]);
+      if (normals) r.normals.push_back(m.normals[i]);
+    }
+    remap[i] = it->second;
+  }
+  size_t at = 0;
+  for (size_t f = 0; f < m.faceSizes.size(); ++f) {
+    const int32_t n = m.faceSizes[f];
+    std::vector<int32_t> v;
+    for (int32_t k = 0; k < n; ++k) {
+      int32_t id = remap[static_cast<size_t>(m.faceVerts[at + static_cast<size_t>(k)])];
+      if (std::find(v.begin(), v.end(), id) == v.end()) v.push_back(id);
+    }
+    at += static_cast<size_t>(n);
+    if (static_cast<int32_t>(v.size()) != n) continue;  // collapsed
+    r.faceSizes.push_back(n);
+    r.faceVerts.insert(r.faceVerts.end(), v.begin(), v.end());
+    r.facePart.push_back(m.facePart.empty() ? 0 : m.facePart[f]);
+  }
+  return r;
+}
+
 Mesh transformed(const Mesh& m, const Mat4& t) {
   Mesh r = m;
   for (Vec3& p : r.positions) p = Vec3(t * glm::dvec4(p, 1.0));

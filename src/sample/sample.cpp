@@ -12,6 +12,7 @@
 
 #include "pinna/export.hpp"
 #include "pinna/fault.hpp"
+#include "pinna/fit.hpp"
 #include "pinna/parallel.hpp"
 
 namespace pinna {
@@ -31,17 +32,24 @@ void buildEar(const SampleOptions& opts, const std::vector<bool>& declared, Samp
   auto t0 = std::chrono::steady_clock::now();
   Diagnostics diags;
   try {
+    // Fit the script's measure params so the surface measures as drawn.
     EvalOptions eo;
-    for (int i = 0; i < kMeasureCount; ++i) {
-      if (!declared[static_cast<size_t>(i)]) continue;
-      char value[64];
-      std::snprintf(value, sizeof value, "%.3f %s", ear.requested[static_cast<size_t>(i)], measureUnit(i));
-      eo.defines.push_back({kMeasureNames[static_cast<size_t>(i)], value});
-      ear.applied.push_back(kMeasureNames[static_cast<size_t>(i)]);
-    }
-    eo.defines.insert(eo.defines.end(), opts.defines.begin(), opts.defines.end());
+    eo.defines = opts.defines;
+    std::map<int, double> targets;
+    for (int i = 0; i < kMeasureCount; ++i)
+      if (declared[static_cast<size_t>(i)]) {
+        targets[i] = ear.requested[static_cast<size_t>(i)];
+        ear.applied.push_back(kMeasureNames[static_cast<size_t>(i)]);
+      }
     if (faultRequested("sample", ear.name)) throw std::runtime_error("a fault injected by PINNA_FAULT");
-    Scene scene = evaluateFile(opts.script, eo, diags);
+    if (!targets.empty()) {
+      FitOptions fo;
+      fo.threads = 1;
+      if (fitToMeasures(opts.script, eo, targets, fo, ear.fit, diags))
+        eo.defines.insert(eo.defines.end(), ear.fit.defines.begin(), ear.fit.defines.end());
+    }
+    Scene scene;
+    if (!diags.hasErrors()) scene = evaluateFile(opts.script, eo, diags);
     ExportModel model;
     if (!diags.hasErrors()) {
       BuildOptions bo = opts.build;
@@ -93,6 +101,10 @@ std::string sampledEarJson(const SampleOptions& opts, const SampledEar& ear) {
     measured[kMeasureNames[static_cast<size_t>(i)]] = v ? nlohmann::ordered_json(rounded(*v)) : nlohmann::ordered_json();
   }
   j["measured"] = measured;
+  nlohmann::ordered_json params;
+  for (const Define& d : ear.fit.defines) params[d.name] = d.value;
+  j["params"] = params;
+  j["fit"] = {{"builds", ear.fit.builds}, {"converged", ear.fit.converged}};
   j["units"] = {{"d1-d8", "mm"}, {"theta1-theta2", "deg"}};
   j["applied"] = ear.applied;
   return j.dump(2) + "\n";

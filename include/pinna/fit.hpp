@@ -1,0 +1,45 @@
+// pinna — fitting a script's measure params to measured targets.
+//
+// Consumes a script whose params are named like CIPIC measures (d5, theta1,
+// ...) and target values for some of them; produces the param values whose
+// built surface measures (measure.hpp) as the targets ask. Each step builds
+// at preview quality and measures; steps are Broyden's: the first moves each
+// param by its own error, later ones learn how the measures move together.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "pinna/build.hpp"
+#include "pinna/eval.hpp"
+#include "pinna/measure.hpp"
+
+namespace pinna {
+
+struct FitOptions {
+  double lengthTolerance = 0.005;  // relative, for d1-d8
+  double angleTolerance = 0.25;    // degrees, for theta1 and theta2
+  int maxSteps = 12;
+  int threads = 0;
+};
+
+struct FitResult {
+  std::vector<Define> defines;      // the fitted params, as -D would give them
+  Measurement measured;             // of the last build
+  int builds = 0;
+  bool converged = false;
+  std::vector<std::string> unmeasured;  // targets measure cannot take yet: left as given
+};
+
+/// The targets a run asks for: the measure params of `script` that `defines`
+/// override, with their values (mm, degrees). Empty when there are none.
+std::map<int, double> measureTargets(const Scene& scene);
+
+/// Fits the params named by `targets` (measure index -> value) of the script
+/// at `path`, other params as `base` sets them. False, with the build's
+/// diagnostics in `diags`, if a step fails to build.
+bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::map<int, double>& targets,
+                   const FitOptions& opts, FitResult& out, Diagnostics& diags);
+
+}  // namespace pinna
