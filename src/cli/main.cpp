@@ -138,7 +138,7 @@ bool buildFile(const Args& a, const pinna::EvalOptions& opts, const pinna::Build
 // surface measures as asked (preview builds), and replaces those -D values
 // with the fitted ones. False (after reporting) if a fitting build failed.
 bool fitDefines(const Args& a, pinna::EvalOptions& opts, std::map<int, double>& targets, bool& fitted,
-                pinna::FitResult& fit, int exitOnError[1]) {
+                pinna::FitResult& fit, int& exitOnError) {
   fitted = false;
   if (a.noFit) return true;
   pinna::Diagnostics probe;
@@ -159,13 +159,37 @@ bool fitDefines(const Args& a, pinna::EvalOptions& opts, std::map<int, double>& 
   if (!pinna::fitToMeasures(a.file, base, targets, fo, fit, diags)) {
     report(diags, a);
     std::cerr << a.file << ": error: cannot fit the measures asked for: a fitting build failed\n";
-    exitOnError[0] = diags.hasInternalErrors() ? kExitInternal : kExitScript;
+    exitOnError = diags.hasInternalErrors() ? kExitInternal : kExitScript;
     return false;
   }
   opts.defines = base.defines;
   opts.defines.insert(opts.defines.end(), fit.defines.begin(), fit.defines.end());
   fitted = true;
   return true;
+}
+
+// A script built as the command line asks: measure params fitted, then built.
+struct ScriptBuild {
+  std::map<int, double> targets;
+  pinna::FitResult fit;
+  bool fitted = false;
+  pinna::Diagnostics diags;
+  pinna::ExportModel model;
+  double tEval = 0;
+  pinna::BuildTimings timings;
+  pinna::SourceRange exportAt;
+};
+
+// -1 when built, else the exit status (after reporting).
+int buildScript(const Args& a, ScriptBuild& b) {
+  pinna::EvalOptions opts;
+  pinna::BuildOptions bo;
+  if (!buildArgs(a, opts, bo)) return kExitUsage;
+  int exitStatus = kExitScript;
+  if (!fitDefines(a, opts, b.targets, b.fitted, b.fit, exitStatus)) return exitStatus;
+  if (!buildFile(a, opts, bo, b.diags, b.model.nodes, b.tEval, b.timings, &b.exportAt, &b.model.landmarks))
+    return failed(b.diags, a);
+  return -1;
 }
 
 // Prints what was asked, what the surface measures, and the param that made it.
@@ -193,27 +217,20 @@ int runBuild(const Args& a) {
               << "': use .glb, .gltf, .stl, .obj or .ply\n";
     return kExitUsage;
   }
-  pinna::EvalOptions opts;
-  pinna::BuildOptions bo;
-  if (!buildArgs(a, opts, bo)) return kExitUsage;
   auto start = Clock::now();
-  std::map<int, double> targets;
-  pinna::FitResult fit;
-  bool fitted = false;
-  int fitExit[1] = {kExitScript};
-  if (!fitDefines(a, opts, targets, fitted, fit, fitExit)) return fitExit[0];
-  pinna::Diagnostics diags;
-  pinna::ExportModel model;
-  double tEval = 0;
-  pinna::BuildTimings t;
-  pinna::SourceRange exportAt;
-  if (!buildFile(a, opts, bo, diags, model.nodes, tEval, t, &exportAt, &model.landmarks)) return failed(diags, a);
-  if (fitted) {
+  ScriptBuild b;
+  if (int st = buildScript(a, b); st >= 0) return st;
+  pinna::Diagnostics& diags = b.diags;
+  pinna::ExportModel& model = b.model;
+  const pinna::BuildTimings& t = b.timings;
+  const double tEval = b.tEval;
+  const pinna::SourceRange& exportAt = b.exportAt;
+  if (b.fitted) {
     pinna::Mesh all;
     for (const pinna::ExportNode& n : model.nodes) all.append(n.mesh);
     pinna::Measurement final;
     std::string err;
-    if (pinna::measurePinna(all, model.landmarks, final, err)) reportFit(targets, fit, final);
+    if (pinna::measurePinna(all, model.landmarks, final, err)) reportFit(b.targets, b.fit, final);
   }
   auto t2 = Clock::now();
   std::string bytes;
@@ -320,21 +337,11 @@ int runMeasure(const Args& a) {
       return kExitScript;
     }
   } else {
-    pinna::EvalOptions opts;
-    pinna::BuildOptions bo;
-    if (!buildArgs(a, opts, bo)) return kExitUsage;
-    std::map<int, double> targets;
-    pinna::FitResult fit;
-    bool fitted = false;
-    int fitExit[1] = {kExitScript};
-    if (!fitDefines(a, opts, targets, fitted, fit, fitExit)) return fitExit[0];
-    pinna::Diagnostics diags;
-    std::vector<pinna::ExportNode> nodes;
-    double tEval = 0;
-    pinna::BuildTimings t;
-    if (!buildFile(a, opts, bo, diags, nodes, tEval, t, nullptr, &landmarks)) return failed(diags, a);
-    report(diags, a);
-    for (const pinna::ExportNode& n : nodes) mesh.append(n.mesh);
+    ScriptBuild b;
+    if (int st = buildScript(a, b); st >= 0) return st;
+    report(b.diags, a);
+    landmarks = b.model.landmarks;
+    for (const pinna::ExportNode& n : b.model.nodes) mesh.append(n.mesh);
   }
   pinna::Measurement m;
   std::string err;
@@ -413,6 +420,20 @@ int runSample(const Args& a) {
   return kExitOk;
 }
 
+// The options every command that builds a script takes.
+void addBuildOptions(CLI::App* cmd, Args& a, const char* defineHelp = "override a param: -D name=value") {
+  cmd->add_option("-D", a.defines, defineHelp)->allow_extra_args(false);
+  cmd->add_option("--quality", a.quality, "final (default) or preview: no blend fairing, no subdivision");
+  cmd->add_option("--threads", a.threads, "threads to use; 0 (default) = one per core; the output is the same");
+  cmd->add_flag("--strict", a.strict, "treat crimping as an error");
+}
+
+// ... and those that also fit measure params.
+void addFitOptions(CLI::App* cmd, Args& a) {
+  addBuildOptions(cmd, a, "override a param: -D name=value; for a measure param (d5, theta1, ...) the measurement asked for");
+  cmd->add_flag("--no-fit", a.noFit, "take -D values of measure params as they are, without fitting the surface to them");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -431,31 +452,22 @@ int main(int argc, char** argv) {
     CLI::App* cmdBuild = app.add_subcommand("build", "build a script into a .glb, .gltf, .stl, .obj or .ply file");
     cmdBuild->add_option("file", build.file, "the .ear script")->required();
     cmdBuild->add_option("-o,--output", build.out, "output file; its extension picks the format")->required();
-    cmdBuild->add_option("-D", build.defines, "override a param: -D name=value")->allow_extra_args(false);
-    cmdBuild->add_flag("--strict", build.strict, "treat crimping as an error");
     cmdBuild->add_flag("--timings", build.timings, "print the time of each stage");
     cmdBuild->add_flag("--stats", build.stats, "print closedness, volume and dihedral angles of each output mesh");
-    cmdBuild->add_option("--quality", build.quality, "final (default) or preview: no blend fairing, no subdivision");
-    cmdBuild->add_option("--threads", build.threads, "threads to use; 0 (default) = one per core; the output is the same");
-    cmdBuild->add_flag("--no-fit", build.noFit,
-                       "take -D values of measure params (d5, theta1, ...) as they are, without fitting the surface to them");
+    addFitOptions(cmdBuild, build);
 
     CLI::App* cmdRender = app.add_subcommand("render", "render a preview picture of a script or a .glb/.gltf");
     cmdRender->add_option("file", render.file, "the .ear script or glTF file")->required();
     cmdRender->add_option("-o,--output", render.out, "output .png")->required();
     cmdRender->add_option("--view", render.view, "lateral, medial, front, top, three-quarter or back");
     cmdRender->add_option("--size", render.size, "picture size WIDTHxHEIGHT (default 800x800)");
-    cmdRender->add_option("-D", render.defines, "override a param: -D name=value")->allow_extra_args(false);
-    cmdRender->add_option("--quality", render.quality, "final (default) or preview, for a script");
-    cmdRender->add_option("--threads", render.threads, "threads to use; 0 (default) = one per core");
+    addBuildOptions(cmdRender, render);
 
     Args measure;
     CLI::App* cmdMeasure = app.add_subcommand("measure", "the CIPIC pinna measurements of a script's ear or a .glb/.gltf");
     cmdMeasure->add_option("file", measure.file, "the .ear script or glTF file")->required();
     cmdMeasure->add_flag("--json", measure.json, "print one JSON object with the keys d1 ... d8, theta1, theta2");
-    cmdMeasure->add_option("-D", measure.defines, "override a param: -D name=value")->allow_extra_args(false);
-    cmdMeasure->add_option("--quality", measure.quality, "final (default) or preview, for a script");
-    cmdMeasure->add_flag("--no-fit", measure.noFit, "take -D values of measure params as they are, without fitting");
+    addFitOptions(cmdMeasure, measure);
 
     Args sample;
     CLI::App* cmdSample = app.add_subcommand("sample", "draw ears from the CIPIC population, build each into DIR");
@@ -463,10 +475,7 @@ int main(int argc, char** argv) {
     cmdSample->add_option("--count", sample.count, "how many ears (default 10)");
     cmdSample->add_option("--seed", sample.seed, "the sample's seed (default 1): the same seed, the same ears");
     cmdSample->add_option("--model", sample.file, "the ear script (default models/ear.ear)");
-    cmdSample->add_option("-D", sample.defines, "override a param of every ear: -D name=value")->allow_extra_args(false);
-    cmdSample->add_option("--quality", sample.quality, "final (default) or preview");
-    cmdSample->add_option("--threads", sample.threads, "ears built at once; 0 (default) = one per core");
-    cmdSample->add_flag("--strict", sample.strict, "treat crimping as an error");
+    addBuildOptions(cmdSample, sample, "override a param of every ear: -D name=value");
     sample.file = "models/ear.ear";
 
     try {
