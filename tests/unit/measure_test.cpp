@@ -4,6 +4,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "../support/process.hpp"
+#include "pinna/fit.hpp"
 #include "pinna/measure.hpp"
 #include "test_util.hpp"
 
@@ -130,6 +131,46 @@ TEST(Measure, ABuiltFileMeasuresLikeItsScript) {
   EXPECT_EQ(fromFile.out, fromScript.out);
   EXPECT_NE(fromFile.out.find("\"theta2\": "), std::string::npos);
   EXPECT_EQ(fromFile.out.find("\"theta2\": null"), std::string::npos) << fromFile.out;
+}
+
+}  // namespace
+}  // namespace pinna
+
+namespace pinna {
+namespace {
+
+// Fitting: targets inside the CIPIC range for the measures the ear follows.
+TEST(Fit, TheEarMeasuresAsAskedWithinTolerance) {
+  struct Target {
+    double d5, d6, theta1;  // mm, mm, degrees
+  };
+  const Target targets[] = {{64.2, 29.1, 23.9}, {70, 33, 30}, {57.5, 26, 12}, {75, 31, 35}, {60, 34, 18}, {68, 24, 8}};
+  const std::string ear = std::string(PINNA_SOURCE_DIR) + "/models/ear.ear";
+  for (const Target& t : targets) {
+    SCOPED_TRACE(testing::Message() << t.d5 << " " << t.d6 << " " << t.theta1);
+    Diagnostics d;
+    FitResult r;
+    ASSERT_TRUE(fitToMeasures(ear, EvalOptions{}, {{4, t.d5}, {5, t.d6}, {8, t.theta1}}, FitOptions{}, r, d))
+        << d.formatBrief();
+    EXPECT_TRUE(r.converged);
+    EXPECT_LE(r.builds, 8);
+    ASSERT_TRUE(r.measured.value[4] && r.measured.value[5] && r.measured.value[8]);
+    EXPECT_NEAR(*r.measured.value[4], t.d5, 0.03 * t.d5);
+    EXPECT_NEAR(*r.measured.value[5], t.d6, 0.03 * t.d6);
+    EXPECT_NEAR(*r.measured.value[8], t.theta1, 2.0);
+    // Fitted within its own, tighter tolerance.
+    EXPECT_NEAR(*r.measured.value[4], t.d5, 0.006 * t.d5);
+  }
+}
+
+TEST(Fit, TargetsFromTheCommandLineAreTheOverriddenMeasureParams) {
+  Diagnostics d;
+  std::string src = "param d5 = 64 mm\nparam theta1 = 20 deg\nparam width = 3 mm\n";
+  Scene s = test::evalString(src, d, {}, {{"d5", "70"}, {"theta1", "30 deg"}, {"width", "4"}});
+  std::map<int, double> t = measureTargets(s);
+  ASSERT_EQ(t.size(), 2u);
+  EXPECT_NEAR(t[4], 70, 1e-12);
+  EXPECT_NEAR(t[8], 30, 1e-12);
 }
 
 }  // namespace
