@@ -29,6 +29,7 @@ struct SampleOptions {
   uint64_t seed = 1;
   BuildOptions build;            // its `threads` is the number of ears built at once
   std::vector<Define> defines;   // applied to every ear, after the drawn measures
+  bool fit = true;               // fit the measure params to the drawn values (else set them as drawn)
 };
 
 struct SampledEar {

@@ -382,6 +382,7 @@ int runSample(const Args& a) {
   so.count = a.count;
   so.seed = a.seed;
   so.defines = eo.defines;
+  so.fit = !a.noFit;
   const bool tty = isatty(2);
   int failedEars = 0;
   auto start = Clock::now();
@@ -476,6 +477,7 @@ int main(int argc, char** argv) {
     cmdSample->add_option("--seed", sample.seed, "the sample's seed (default 1): the same seed, the same ears");
     cmdSample->add_option("--model", sample.file, "the ear script (default models/ear.ear)");
     addBuildOptions(cmdSample, sample, "override a param of every ear: -D name=value");
+    cmdSample->add_flag("--no-fit", sample.noFit, "set the drawn measures as the script's params, without fitting (faster)");
     sample.file = "models/ear.ear";
 
     try {

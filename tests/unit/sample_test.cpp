@@ -75,7 +75,8 @@ TEST(Sample, TheSameSeedGivesTheSameEarsOnAnyThreadCount) {
     fs::path dir = base / threads;
     test::ChildResult r = test::runChild(
         {"sample", "--count", "3", "--seed", "11", "-o", dir.string(), "--model", model, "--quality", "preview",
-         "--threads", threads});
+         "--threads", threads, "--no-fit"},
+        {}, test::kSanitized ? 900 : 120);
     ASSERT_EQ(r.status, 0) << r.err;
     EXPECT_NE(r.err.find("sample: 3/3 ears, 0 failed"), std::string::npos) << r.err;
     std::map<std::string, std::string> files = folderBytes(dir);
@@ -101,6 +102,25 @@ TEST(Sample, TheSameSeedGivesTheSameEarsOnAnyThreadCount) {
   }
   // Different ears: the drawn sizes differ.
   EXPECT_NE(first["ear-0001.glb"], first["ear-0002.glb"]);
+  // --no-fit set the drawn values as params, without fitting builds.
+  nlohmann::json j = nlohmann::json::parse(first["ear-0001.json"]);
+  EXPECT_EQ(j["fit"]["builds"], 0);
+}
+
+TEST(Sample, EachEarIsFittedToItsDrawnMeasures) {
+  fs::path dir = fs::path(PINNA_BUILD_DIR) / "test-out" / "sample-fit";
+  fs::remove_all(dir);
+  test::ChildResult r = test::runChild({"sample", "--count", "1", "--seed", "11", "-o", dir.string(), "--model",
+                                        std::string(PINNA_SOURCE_DIR) + "/models/ear.ear", "--quality", "preview"},
+                                       {}, test::kSanitized ? 900 : 120);
+  ASSERT_EQ(r.status, 0) << r.err;
+  nlohmann::json j = nlohmann::json::parse(test::readText((dir / "ear-0001.json").string()));
+  EXPECT_GE(j["fit"]["builds"].get<int>(), 2);
+  EXPECT_EQ(j["params"].size(), 4u);
+  // Unfitted, this ear would measure d5 about 3.5% short and theta1 about 2 degrees off.
+  double d5 = j["requested"]["d5"], t1 = j["requested"]["theta1"];
+  EXPECT_NEAR(j["measured"]["d5"].get<double>(), d5, 0.03 * d5);
+  EXPECT_NEAR(j["measured"]["theta1"].get<double>(), t1, 2.0);
 }
 
 TEST(Sample, AnEarThatFailsIsNamedAndTheOthersAreKept) {
@@ -108,8 +128,8 @@ TEST(Sample, AnEarThatFailsIsNamedAndTheOthersAreKept) {
   fs::remove_all(dir);
   std::string model = std::string(PINNA_SOURCE_DIR) + "/models/ear.ear";
   test::ChildResult r = test::runChild({"sample", "--count", "3", "-o", dir.string(), "--model", model, "--quality",
-                                        "preview"},
-                                       {"PINNA_FAULT=sample:ear-0002"});
+                                        "preview", "--no-fit"},
+                                       {"PINNA_FAULT=sample:ear-0002"}, test::kSanitized ? 900 : 120);
   EXPECT_EQ(r.status, 3) << r.err;
   EXPECT_NE(r.err.find("ear-0002: not built"), std::string::npos) << r.err;
   EXPECT_NE(r.out.find("wrote 2 of 3 ears"), std::string::npos) << r.out;
