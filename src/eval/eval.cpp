@@ -1109,16 +1109,22 @@ class Evaluator {
     return true;
   }
 
+  // The positional arguments of a join: its input parts, in order.
+  bool solidInputs(const Expr& e, Solid& s) {
+    for (size_t i = 0; i < e.args.size(); ++i) {
+      if (!e.argNames[i].empty()) continue;
+      int idx;
+      if (!solidArg(*e.args[i], idx)) return false;
+      s.inputs.push_back(idx);
+    }
+    return true;
+  }
+
   Value evalUnion(const Expr& e) {
     if (!checkArity(e, 2, SIZE_MAX, {"crease"})) return {};
     Solid s;
     s.kind = Solid::Kind::Union;
-    for (size_t i = 0; i < e.args.size(); ++i) {
-      if (!e.argNames[i].empty()) continue;
-      int idx;
-      if (!solidArg(*e.args[i], idx)) return {};
-      s.inputs.push_back(idx);
-    }
+    if (!solidInputs(e, s)) return {};
     if (!creaseArg(e, s)) return {};
     return addSolid(std::move(s), e.range);
   }
@@ -1132,12 +1138,7 @@ class Evaluator {
     }
     Solid s;
     s.kind = Solid::Kind::Blend;
-    for (size_t i = 0; i < e.args.size(); ++i) {
-      if (!e.argNames[i].empty()) continue;
-      int idx;
-      if (!solidArg(*e.args[i], idx)) return {};
-      s.inputs.push_back(idx);
-    }
+    if (!solidInputs(e, s)) return {};
     if (!number(*r, kLength, "the blend radius", s.radius)) return {};
     if (s.radius <= 0) {
       diags_.error(r->range, "the blend radius must be positive, found " + fmt(s.radius) + " mm");
@@ -1150,12 +1151,7 @@ class Evaluator {
     if (!checkArity(e, 2, SIZE_MAX, {"radius", "crease"})) return {};
     Solid s;
     s.kind = Solid::Kind::Difference;
-    for (size_t i = 0; i < e.args.size(); ++i) {
-      if (!e.argNames[i].empty()) continue;
-      int idx;
-      if (!solidArg(*e.args[i], idx)) return {};
-      s.inputs.push_back(idx);
-    }
+    if (!solidInputs(e, s)) return {};
     if (const Expr* r = namedArg(e, "radius")) {
       if (!number(*r, kLength, "the rounding radius", s.radius)) return {};
       if (s.radius <= 0) {
