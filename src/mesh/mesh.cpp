@@ -7,6 +7,8 @@
 #include <functional>
 #include <numeric>
 #include <set>
+#include <unordered_map>
+#include <cstring>
 
 namespace pinna {
 
@@ -106,32 +108,58 @@ void canonicalOrder(Mesh& m) {
 }
 
 Mesh weldedAsFloat(const Mesh& m) {
+  // Hashing the floats' bits keeps this linear: it runs on every file written.
+  struct Key {
+    std::array<float, 3> p;
+    bool operator==(const Key& o) const { return p == o.p; }
+  };
+  struct Hash {
+    size_t operator()(const Key& k) const {
+      uint32_t b[3];
+      std::memcpy(b, k.p.data(), sizeof b);
+      return (size_t(b[0]) * 73856093u) ^ (size_t(b[1]) * 19349663u) ^ (size_t(b[2]) * 83492791u);
+    }
+  };
   Mesh r;
   r.partNames = m.partNames;
-  std::map<std::array<float, 3>, int32_t> ids;
+  std::unordered_map<Key, int32_t, Hash> ids;
+  ids.reserve(m.positions.size());
   std::vector<int32_t> remap(m.positions.size());
   const bool normals = m.normals.size() == m.positions.size();
+  r.positions.reserve(m.positions.size());
   for (size_t i = 0; i < m.positions.size(); ++i) {
-    std::array<float, 3> f = {float(m.positions[i].x), float(m.positions[i].y), float(m.positions[i].z)};
-    auto [it, fresh] = ids.emplace(f, static_cast<int32_t>(r.positions.size()));
+    Key k{{float(m.positions[i].x), float(m.positions[i].y), float(m.positions[i].z)}};
+    auto [it, fresh] = ids.emplace(k, static_cast<int32_t>(r.positions.size()));
     if (fresh) {
-      r.positions.emplace_back(f[0], f[1], f[2]);
+      r.positions.emplace_back(k.p[0], k.p[1], k.p[2]);
       if (normals) r.normals.push_back(m.normals[i]);
     }
     remap[i] = it->second;
   }
+  if (r.positions.size() == m.positions.size()) {  // nothing merged: only round
+    Mesh same = m;
+    same.positions = std::move(r.positions);
+    same.creases.clear();
+    return same;
+  }
+  r.faceSizes.reserve(m.faceSizes.size());
+  r.faceVerts.reserve(m.faceVerts.size());
   size_t at = 0;
   for (size_t f = 0; f < m.faceSizes.size(); ++f) {
-    const int32_t n = m.faceSizes[f];
-    std::vector<int32_t> v;
-    for (int32_t k = 0; k < n; ++k) {
-      int32_t id = remap[static_cast<size_t>(m.faceVerts[at + static_cast<size_t>(k)])];
-      if (std::find(v.begin(), v.end(), id) == v.end()) v.push_back(id);
+    const auto n = static_cast<size_t>(m.faceSizes[f]);
+    size_t start = r.faceVerts.size();
+    bool collapsed = false;
+    for (size_t k = 0; k < n && !collapsed; ++k) {
+      int32_t id = remap[static_cast<size_t>(m.faceVerts[at + k])];
+      collapsed = std::find(r.faceVerts.begin() + static_cast<long>(start), r.faceVerts.end(), id) != r.faceVerts.end();
+      r.faceVerts.push_back(id);
     }
-    at += static_cast<size_t>(n);
-    if (static_cast<int32_t>(v.size()) != n) continue;  // collapsed
-    r.faceSizes.push_back(n);
-    r.faceVerts.insert(r.faceVerts.end(), v.begin(), v.end());
+    at += n;
+    if (collapsed) {
+      r.faceVerts.resize(start);
+      continue;
+    }
+    r.faceSizes.push_back(static_cast<int32_t>(n));
     r.facePart.push_back(m.facePart.empty() ? 0 : m.facePart[f]);
   }
   return r;
