@@ -20,6 +20,8 @@ constexpr int kMeasureCount = 10;
 extern const std::array<const char*, kMeasureCount> kMeasureNames;
 /// "mm" for d1-d8, "deg" for the angles.
 const char* measureUnit(int i);
+/// A value of measure i as a -D value: "64.200000 mm".
+std::string measureValueText(int i, double v);
 
 using Measures = std::array<double, kMeasureCount>;
 

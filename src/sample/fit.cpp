@@ -11,12 +11,6 @@ namespace {
 
 constexpr double kDeg = 180.0 / 3.14159265358979323846;
 
-std::string valueText(int measure, double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.6f %s", v, measureUnit(measure));
-  return buf;
-}
-
 }  // namespace
 
 std::map<int, double> measureTargets(const Scene& scene) {
@@ -39,17 +33,17 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
   // The targets measure can take; the others are applied as given.
   std::vector<int> fit;
   std::map<int, double> param = targets;
-  auto build = [&](Measurement& m, Diagnostics& diags) {
+  auto build = [&](Measurement& m, Diagnostics& sink) {
     EvalOptions eo = base;
-    for (const auto& [i, v] : param) eo.defines.push_back({kMeasureNames[static_cast<size_t>(i)], valueText(i, v)});
-    Scene scene = evaluateFile(path, eo, diags);
-    if (diags.hasErrors()) return false;
+    for (const auto& [i, v] : param) eo.defines.push_back({kMeasureNames[static_cast<size_t>(i)], measureValueText(i, v)});
+    Scene scene = evaluateFile(path, eo, sink);
+    if (sink.hasErrors()) return false;
     BuildOptions bo;
     bo.quality = Quality::Preview;
     bo.threads = opts.threads;
-    std::vector<ExportNode> nodes = buildScene(scene, bo, diags);
+    std::vector<ExportNode> nodes = buildScene(scene, bo, sink);
     ++out.builds;
-    if (diags.hasErrors() || nodes.empty()) return false;
+    if (sink.hasErrors() || nodes.empty()) return false;
     Mesh all;
     for (const ExportNode& n : nodes) all.append(n.mesh);
     std::map<std::string, Vec3> marks;
@@ -57,7 +51,7 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
       if (l.kind == Landmark::Kind::Point) marks[l.name] = l.point;
     std::string err;
     if (!measurePinna(all, marks, m, err)) {
-      diags.error({}, "cannot measure the ear to fit it: " + err);
+      sink.error({}, "cannot measure the ear to fit it: " + err);
       return false;
     }
     return true;
@@ -116,7 +110,7 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
     out.converged = close(r);
   }
   out.measured = m;
-  for (const auto& [i, v] : param) out.defines.push_back({kMeasureNames[static_cast<size_t>(i)], valueText(i, v)});
+  for (const auto& [i, v] : param) out.defines.push_back({kMeasureNames[static_cast<size_t>(i)], measureValueText(i, v)});
   return true;
 }
 

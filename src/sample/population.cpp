@@ -1,6 +1,7 @@
 #include "pinna/population.hpp"
 
 #include <cmath>
+#include <cstdio>
 
 namespace pinna {
 
@@ -8,6 +9,12 @@ const std::array<const char*, kMeasureCount> kMeasureNames = {"d1", "d2", "d3", 
                                                               "d6", "d7", "d8", "theta1", "theta2"};
 
 const char* measureUnit(int i) { return i < 8 ? "mm" : "deg"; }
+
+std::string measureValueText(int i, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.6f %s", v, measureUnit(i));
+  return buf;
+}
 
 const Population& cipicPopulation() {
   // cipic_pinna_stats.csv (side LR, n = 70) and cipic_pinna_corr.csv, derived

@@ -43,11 +43,7 @@ void buildEar(const SampleOptions& opts, const std::vector<bool>& declared, Samp
       }
     if (faultRequested("sample", ear.name)) throw std::runtime_error("a fault injected by PINNA_FAULT");
     if (!targets.empty() && !opts.fit) {
-      for (const auto& [i, v] : targets) {
-        char value[64];
-        std::snprintf(value, sizeof value, "%.6f %s", v, measureUnit(i));
-        eo.defines.push_back({kMeasureNames[static_cast<size_t>(i)], value});
-      }
+      for (const auto& [i, v] : targets) eo.defines.push_back({kMeasureNames[static_cast<size_t>(i)], measureValueText(i, v)});
     } else if (!targets.empty()) {
       FitOptions fo;
       fo.threads = 1;
