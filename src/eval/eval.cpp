@@ -137,6 +137,12 @@ class Evaluator {
     Define define;
     bool used = false;
   };
+  // One `import "FILE" (name: value, ...)` setting, evaluated in the importing file.
+  struct Setting {
+    Value value;
+    SourceRange range;  // the whole `name: value`
+    bool used = false;
+  };
 
   // --- files and imports ------------------------------------------------------
   // Reads `path`; a failure is reported as "cannot read 'shown'".
@@ -189,19 +195,78 @@ class Evaluator {
         return;
       }
     }
-    if (imported_.count(key)) return;  // already loaded through another import
+    if (imported_.count(key)) {  // already loaded through another import
+      if (d.value && !d.value->args.empty())
+        diags_.error(d.nameRange, "'" + d.importPath + "' is already imported, so its params cannot be set here",
+                     "set them at the file's first import");
+      return;
+    }
     if (static_cast<int>(importStack_.size()) >= kMaxImportDepth) {
       diags_.error(d.nameRange, "imports are nested more than " + std::to_string(kMaxImportDepth) +
                                     " deep");
       return;
     }
     imported_.insert(key);
+    std::map<std::string, Setting> settings;
+    if (d.value) {
+      const Expr& call = *d.value;
+      for (size_t i = 0; i < call.args.size(); ++i) {
+        const std::string& name = call.argNames[i];
+        if (settings.count(name)) {
+          diags_.error(call.argRanges[i], "param '" + name + "' is set twice");
+          return;
+        }
+        Value v = eval(*call.args[i]);
+        if (!v.ok()) return;
+        settings[name] = Setting{v, call.argRanges[i], false};
+      }
+    }
     std::string text;
     if (!read(target.lexically_normal().string(), text, d.nameRange, d.importPath)) return;
+    size_t firstParam = scene_.params.size();
+    settings_.push_back(std::move(settings));
     Diagnostic note{Diagnostic::Severity::Note, d.nameRange, "in the file imported here", {}, {}};
     diags_.pushContext(note);
     loadAndEvaluate(key, target.lexically_normal().string(), std::move(text), false);
     diags_.popContext();
+    std::map<std::string, Setting> done = std::move(settings_.back());
+    settings_.pop_back();
+    if (diags_.hasErrors()) return;
+    std::vector<std::string> names;
+    for (size_t i = firstParam; i < scene_.params.size(); ++i) names.push_back(scene_.params[i].name);
+    for (const auto& [name, st] : done) {
+      if (st.used) continue;
+      std::string near = closestName(name, names);
+      diags_.error(st.range, "'" + d.importPath + "' has no param '" + name + "'",
+                   near.empty() ? "" : "did you mean '" + near + "'?");
+    }
+  }
+
+  // The value an import setting gives param `d`, checked against its declared kind and
+  // unit; the outermost import's setting wins. Returns false after an error.
+  bool applySetting(const Decl& d, Value& v) {
+    Setting* win = nullptr;
+    for (auto& level : settings_) {  // an inner file's setting is used, though overruled
+      auto it = level.find(d.name);
+      if (it == level.end()) continue;
+      it->second.used = true;
+      if (!win) win = &it->second;
+    }
+    if (win) {
+      Setting& st = *win;
+      if (st.value.kind != v.kind) {
+        diags_.error(st.range, "param '" + d.name + "' is " + kindName(v) + ", found " + kindName(st.value));
+        return false;
+      }
+      if (st.value.dim != v.dim) {
+        diags_.error(st.range, "param '" + d.name + "' is " + dimName(v.dim) + ", found " + dimName(st.value.dim),
+                     v.dim == kLength ? "give the unit, e.g. 5 mm" : v.dim == kAngle ? "give the unit, e.g. 30 deg" : "");
+        return false;
+      }
+      v = st.value;
+      return true;
+    }
+    return true;
   }
 
   // --- names -------------------------------------------------------------------
@@ -357,6 +422,7 @@ class Evaluator {
                    "use 'path', 'section' or 'part' to name geometry");
       return;
     }
+    if (!applySetting(d, v)) return;
     bool overridden = false;
     auto it = defines_.find(d.name);
     if (it != defines_.end()) {
@@ -1613,6 +1679,7 @@ class Evaluator {
   std::map<std::string, const Decl*> rules_;
   std::map<std::string, std::vector<const Decl*>> declared_;
   std::map<std::string, DefineState> defines_;
+  std::vector<std::map<std::string, Setting>> settings_;  // one level per import being read
   std::vector<std::unique_ptr<Program>> programs_;
   std::vector<std::string> importStack_;
   std::set<std::string> imported_;

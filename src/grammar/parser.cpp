@@ -199,7 +199,8 @@ class Parser {
     return ok && !panic_;
   }
 
-  // import = "import" STRING ;
+  // import = "import" STRING [ "(" IDENT ":" expr { "," IDENT ":" expr } ")" ] ;
+  // The settings are kept as a call named "import" whose arguments are all named.
   bool parseImport(Decl& d) {
     d.kind = Decl::Kind::Import;
     if (!at(TK::String)) {
@@ -209,6 +210,17 @@ class Parser {
     d.importPath = cur().text;
     d.nameRange = cur().range;
     advance();
+    if (!at(TK::LParen)) return true;
+    SourceRange open = cur().range;
+    d.value = parseCall("import", open);
+    if (panic_) return false;
+    for (size_t i = 0; i < d.value->args.size(); ++i) {
+      if (d.value->argNames[i].empty()) {
+        error(d.value->argRanges[i], "an import setting needs the name of a param",
+              "write NAME: VALUE, e.g. (d5: 70 mm)");
+        return false;
+      }
+    }
     return true;
   }
 

@@ -384,6 +384,44 @@ TEST(Eval, ImportsResolveRelativeAndDetectCycles) {
             "1:8: error: cannot read 'nope.ear': no such file or not readable\n");
 }
 
+TEST(Eval, ImportSettingsSetTheImportedParams) {
+  std::map<std::string, std::string> files = {
+      {"lib.ear", "param w = 5 mm\nparam t = 10 deg\nparam twice = 2 * w\n"},
+      {"two.ear", "import \"lib.ear\" (w: 1 mm)\nparam u = w\n"},
+  };
+  Diagnostics d;
+  Scene s = evalString("param k = 3\nimport \"lib.ear\" (w: k * 2 mm, t: 0.5 rad)\nparam c = twice\n", d, files);
+  ASSERT_FALSE(d.hasErrors()) << d.formatBrief();
+  EXPECT_DOUBLE_EQ(param(s, "w").value.x, 6);
+  EXPECT_DOUBLE_EQ(param(s, "c").value.x, 12);  // later params of the file see the setting
+  EXPECT_DOUBLE_EQ(param(s, "t").value.x, 0.5);
+  EXPECT_FALSE(param(s, "w").overridden);  // a setting is a value, not a measurement target
+
+  // -D wins over a setting; the outermost file's setting wins over an inner one.
+  Diagnostics d2;
+  Scene s2 = evalString("import \"lib.ear\" (w: 2 mm)\n", d2, files, {{"w", "9"}});
+  ASSERT_FALSE(d2.hasErrors()) << d2.formatBrief();
+  EXPECT_DOUBLE_EQ(param(s2, "w").value.x, 9);
+  Diagnostics d3;
+  Scene s3 = evalString("import \"two.ear\" (w: 4 mm)\n", d3, files);
+  ASSERT_FALSE(d3.hasErrors()) << d3.formatBrief();
+  EXPECT_DOUBLE_EQ(param(s3, "u").value.x, 4);
+
+  EXPECT_EQ(diagnose("import \"lib.ear\" (ww: 1 mm)\n", files),
+            "1:19: error: 'lib.ear' has no param 'ww'\n  hint: did you mean 'w'?\n");
+  EXPECT_EQ(diagnose("import \"lib.ear\" (t: 30)\n", files),
+            "1:19: error: param 't' is an angle, found a plain number\n  hint: give the unit, e.g. 30 deg\n"
+            "1:8: note: in the file imported here\n");
+  EXPECT_EQ(diagnose("import \"lib.ear\" (w: 1 mm, w: 2 mm)\n", files),
+            "1:28: error: param 'w' is set twice\n");
+  EXPECT_EQ(diagnose("import \"lib.ear\" (3 mm)\n", files),
+            "1:19: error: an import setting needs the name of a param\n"
+            "  hint: write NAME: VALUE, e.g. (d5: 70 mm)\n");
+  EXPECT_EQ(diagnose("import \"lib.ear\"\nimport \"lib.ear\" (w: 1 mm)\n", files),
+            "2:8: error: 'lib.ear' is already imported, so its params cannot be set here\n"
+            "  hint: set them at the file's first import\n");
+}
+
 TEST(Eval, ExportsOfImportedFilesAreIgnored) {
   std::string lib = std::string(kPrefix) + "part a = sweep p { key 0 s\n key 1 s }\nexport a\n";
   Diagnostics d;
