@@ -6,6 +6,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "pinna/mesh.hpp"
 
@@ -24,7 +25,23 @@ struct RenderOptions {
 /// behind the ear and outside the head, to see the back of the pinna).
 bool viewFromName(const std::string& name, View& view);
 
-/// Renders `mesh` to PNG bytes. False (with `error`) on failure.
+/// An RGB picture, rows top to bottom.
+struct Image {
+  int width = 0, height = 0;
+  std::vector<unsigned char> rgb;
+};
+
+/// Renders `mesh`. False (with `error`) on failure.
+bool renderImage(const Mesh& mesh, const RenderOptions& opts, Image& out, std::string& error);
+
+/// PNG bytes of `img`.
+bool encodePng(const Image& img, std::string& png, std::string& error);
+
+/// renderImage then encodePng.
 bool renderPng(const Mesh& mesh, const RenderOptions& opts, std::string& png, std::string& error);
+
+/// The cells in a grid of `columns`, row by row, each labelled top left (an
+/// empty label draws none). Cells smaller than the largest are padded.
+Image contactSheet(const std::vector<Image>& cells, const std::vector<std::string>& labels, int columns);
 
 }  // namespace pinna

@@ -26,6 +26,8 @@ constexpr int kExitOk = 0, kExitScript = 1, kExitUsage = 2, kExitInternal = 3;
 
 struct Args {
   std::string file, out;
+  std::vector<std::string> files;  // render: more than one makes a contact sheet
+  int columns = 0;
   std::vector<std::string> defines;
   bool brief = false, strict = false, timings = false, stats = false;
   std::string quality = "final";
@@ -156,6 +158,7 @@ bool fitDefines(const Args& a, pinna::EvalOptions& opts, std::map<int, double>& 
   pinna::Diagnostics diags;
   pinna::FitOptions fo;
   fo.threads = a.threads;
+  fo.quality = a.quality == "preview" ? pinna::Quality::Preview : pinna::Quality::Final;
   if (!pinna::fitToMeasures(a.file, base, targets, fo, fit, diags)) {
     report(diags, a);
     std::cerr << a.file << ": error: cannot fit the measures asked for: a fitting build failed\n";
@@ -194,8 +197,9 @@ int buildScript(const Args& a, ScriptBuild& b) {
 
 // Prints what was asked, what the surface measures, and the param that made it.
 void reportFit(const std::map<int, double>& targets, const pinna::FitResult& fit, const pinna::Measurement& final) {
-  std::printf("fitted to the surface in %d preview build%s%s:\n", fit.builds, fit.builds == 1 ? "" : "s",
-              fit.converged ? "" : " (not converged: the closest reached)");
+  std::printf("fitted to the surface in %d preview build%s", fit.builds, fit.builds == 1 ? "" : "s");
+  if (fit.finalBuilds) std::printf(" and %d final build%s", fit.finalBuilds, fit.finalBuilds == 1 ? "" : "s");
+  std::printf("%s:\n", fit.converged ? "" : " (not converged: the closest reached)");
   for (const auto& [i, want] : targets) {
     const auto& got = final.value[static_cast<size_t>(i)];
     std::string param;
@@ -282,6 +286,30 @@ int runBuild(const Args& a) {
   return kExitOk;
 }
 
+// The mesh of one script (built) or glTF file (read), for a picture.
+int meshForPicture(const Args& a, pinna::Mesh& mesh) {
+  std::string ext = std::filesystem::path(a.file).extension().string();
+  if (ext == ".glb" || ext == ".gltf") {
+    std::string err;
+    if (!pinna::readGltf(a.file, mesh, err)) {
+      std::cerr << a.file << ": error: " << err << "\n";
+      return kExitScript;
+    }
+    return kExitOk;
+  }
+  pinna::Diagnostics diags;
+  pinna::EvalOptions opts;
+  pinna::BuildOptions bo;
+  if (!buildArgs(a, opts, bo)) return kExitUsage;
+  std::vector<pinna::ExportNode> nodes;
+  double tEval = 0;
+  pinna::BuildTimings t;
+  if (!buildFile(a, opts, bo, diags, nodes, tEval, t)) return failed(diags, a);
+  for (const pinna::ExportNode& n : nodes) mesh.append(n.mesh);
+  report(diags, a);
+  return kExitOk;
+}
+
 int runRender(const Args& a) {
   pinna::RenderOptions ro;
   if (!pinna::viewFromName(a.view, ro.view)) {
@@ -293,28 +321,31 @@ int runRender(const Args& a) {
     std::cerr << "pinna: error: --size expects WIDTHxHEIGHT from " << pinna::kMinRenderSize << " to " << pinna::kMaxRenderSize << ", got '" << a.size << "'\n";
     return kExitUsage;
   }
-  pinna::Mesh mesh;
-  std::string ext = std::filesystem::path(a.file).extension().string();
-  pinna::Diagnostics diags;
-  if (ext == ".glb" || ext == ".gltf") {
-    std::string err;
-    if (!pinna::readGltf(a.file, mesh, err)) {
-      std::cerr << a.file << ": error: " << err << "\n";
-      return kExitScript;
-    }
-  } else {
-    pinna::EvalOptions opts;
-    pinna::BuildOptions bo;
-    if (!buildArgs(a, opts, bo)) return kExitUsage;
-    std::vector<pinna::ExportNode> nodes;
-    double tEval = 0;
-    pinna::BuildTimings t;
-    if (!buildFile(a, opts, bo, diags, nodes, tEval, t)) return failed(diags, a);
-    for (const pinna::ExportNode& n : nodes) mesh.append(n.mesh);
-    report(diags, a);
+  const size_t n = a.files.size();
+  int columns = a.columns > 0 ? a.columns : static_cast<int>(std::ceil(std::sqrt(static_cast<double>(n))));
+  if (static_cast<int64_t>(ro.width) * std::min<int64_t>(columns, static_cast<int64_t>(n)) > pinna::kMaxRenderSize ||
+      static_cast<int64_t>(ro.height) * static_cast<int64_t>((n + columns - 1) / columns) > pinna::kMaxRenderSize) {
+    std::cerr << "pinna: error: a contact sheet of " << n << " pictures of " << a.size << " is larger than "
+              << pinna::kMaxRenderSize << " pixels a side\n  hint: use a smaller --size or other --columns\n";
+    return kExitUsage;
   }
+  std::vector<pinna::Image> cells(n);
+  std::vector<std::string> labels(n);
+  for (size_t i = 0; i < n; ++i) {
+    Args one = a;
+    one.file = a.files[i];
+    pinna::Mesh mesh;
+    if (int rc = meshForPicture(one, mesh); rc != kExitOk) return rc;
+    std::string err;
+    if (!pinna::renderImage(mesh, ro, cells[i], err)) {
+      std::cerr << "pinna: error: cannot render " << one.file << ": " << err << "\n";
+      return kExitInternal;
+    }
+    if (n > 1) labels[i] = std::filesystem::path(one.file).stem().string();
+  }
+  pinna::Image picture = n == 1 ? std::move(cells[0]) : pinna::contactSheet(cells, labels, columns);
   std::string png, err;
-  if (!pinna::renderPng(mesh, ro, png, err)) {
+  if (!pinna::encodePng(picture, png, err)) {
     std::cerr << "pinna: error: cannot render: " << err << "\n";
     return kExitInternal;
   }
@@ -322,7 +353,11 @@ int runRender(const Args& a) {
     std::cerr << "pinna: error: cannot write '" << a.out << "': " << err << "\n";
     return kExitScript;
   }
-  std::printf("wrote %s: %dx%d, %s view\n", a.out.c_str(), ro.width, ro.height, a.view.c_str());
+  if (n == 1)
+    std::printf("wrote %s: %dx%d, %s view\n", a.out.c_str(), picture.width, picture.height, a.view.c_str());
+  else
+    std::printf("wrote %s: %dx%d, %zu pictures, %s view\n", a.out.c_str(), picture.width, picture.height, n,
+                a.view.c_str());
   return kExitOk;
 }
 
@@ -392,7 +427,11 @@ int runSample(const Args& a) {
     if (!ear.ok) {
       ++failedEars;
       if (tty) std::cerr << "\r\033[K";
-      std::cerr << ear.name << ": not built:\n" << ear.diagnostics;
+      std::cerr << ear.name << ": not built (drawn";
+      for (int i = 0; i < pinna::kMeasureCount; ++i)
+        std::cerr << " " << pinna::kMeasureNames[static_cast<size_t>(i)] << "="
+                  << pinna::measureValueText(i, ear.requested[static_cast<size_t>(i)]);
+      std::cerr << "):\n" << ear.diagnostics;
     }
     char line[160];
     std::snprintf(line, sizeof line, "sample: %d/%d ears, %d failed, %.1f s", done, so.count, failedEars,
@@ -458,7 +497,10 @@ int main(int argc, char** argv) {
     addFitOptions(cmdBuild, build);
 
     CLI::App* cmdRender = app.add_subcommand("render", "render a preview picture of a script or a .glb/.gltf");
-    cmdRender->add_option("file", render.file, "the .ear script or glTF file")->required();
+    cmdRender->add_option("files", render.files, "the .ear scripts or glTF files; more than one makes a contact sheet")
+        ->required();
+    cmdRender->add_option("--columns", render.columns, "columns of a contact sheet (default: about square)")
+        ->check(CLI::Range(1, 64));
     cmdRender->add_option("-o,--output", render.out, "output .png")->required();
     cmdRender->add_option("--view", render.view, "lateral, medial, front, top, three-quarter or back");
     cmdRender->add_option("--size", render.size, "picture size WIDTHxHEIGHT (default 800x800)");

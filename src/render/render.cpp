@@ -11,6 +11,7 @@
 #define STB_IMAGE_WRITE_IMPLEMENTATION
 #define STBI_WRITE_NO_STDIO
 #include <stb/stb_image_write.h>
+#include <stb/stb_easy_font.h>
 
 namespace pinna {
 
@@ -48,7 +49,7 @@ void writeToString(void* ctx, void* data, int size) {
 
 }  // namespace
 
-bool renderPng(const Mesh& mesh, const RenderOptions& o, std::string& png, std::string& error) {
+bool renderImage(const Mesh& mesh, const RenderOptions& o, Image& out, std::string& error) {
   if (o.width < kMinRenderSize || o.height < kMinRenderSize || o.width > kMaxRenderSize ||
       o.height > kMaxRenderSize) {
     error = "picture size must be from 16x16 to 4096x4096";
@@ -150,7 +151,10 @@ bool renderPng(const Mesh& mesh, const RenderOptions& o, std::string& png, std::
     return false;
   }
   // Box-filter down to the requested size and flip: GL's origin is bottom-left.
-  std::vector<unsigned char> img(static_cast<size_t>(o.width) * o.height * 3);
+  out.width = o.width;
+  out.height = o.height;
+  std::vector<unsigned char>& img = out.rgb;
+  img.assign(static_cast<size_t>(o.width) * o.height * 3, 0);
   for (int y = 0; y < o.height; ++y)
     for (int x = 0; x < o.width; ++x)
       for (int c = 0; c < 3; ++c) {
@@ -160,12 +164,62 @@ bool renderPng(const Mesh& mesh, const RenderOptions& o, std::string& png, std::
             sum += buf[(static_cast<size_t>(H - 1 - (y * ss + sy)) * W + static_cast<size_t>(x * ss + sx)) * 4 + c];
         img[(static_cast<size_t>(y) * o.width + x) * 3 + c] = static_cast<unsigned char>(sum / (ss * ss));
       }
+  return true;
+}
+
+bool encodePng(const Image& img, std::string& png, std::string& error) {
   png.clear();
-  if (!stbi_write_png_to_func(writeToString, &png, o.width, o.height, 3, img.data(), o.width * 3)) {
+  if (img.width <= 0 || img.height <= 0 ||
+      img.rgb.size() != static_cast<size_t>(img.width) * static_cast<size_t>(img.height) * 3 ||
+      !stbi_write_png_to_func(writeToString, &png, img.width, img.height, 3, img.rgb.data(), img.width * 3)) {
     error = "PNG encoding failed";
     return false;
   }
   return true;
+}
+
+bool renderPng(const Mesh& mesh, const RenderOptions& o, std::string& png, std::string& error) {
+  Image img;
+  return renderImage(mesh, o, img, error) && encodePng(img, png, error);
+}
+
+Image contactSheet(const std::vector<Image>& cells, const std::vector<std::string>& labels, int columns) {
+  Image sheet;
+  if (cells.empty()) return sheet;
+  int cw = 0, ch = 0;
+  for (const Image& c : cells) cw = std::max(cw, c.width), ch = std::max(ch, c.height);
+  int cols = std::max(1, std::min(columns, static_cast<int>(cells.size())));
+  int rows = (static_cast<int>(cells.size()) + cols - 1) / cols;
+  sheet.width = cols * cw;
+  sheet.height = rows * ch;
+  sheet.rgb.assign(static_cast<size_t>(sheet.width) * sheet.height * 3, 247);  // the render's background
+  for (size_t i = 0; i < cells.size(); ++i) {
+    const Image& c = cells[i];
+    int ox = static_cast<int>(i) % cols * cw, oy = static_cast<int>(i) / cols * ch;
+    for (int y = 0; y < c.height; ++y)
+      std::copy_n(&c.rgb[static_cast<size_t>(y) * c.width * 3], static_cast<size_t>(c.width) * 3,
+                  &sheet.rgb[(static_cast<size_t>(oy + y) * sheet.width + ox) * 3]);
+    if (i >= labels.size() || labels[i].empty()) continue;
+    // The label, top left of its cell: stb_easy_font's quads, scaled up to be read.
+    std::string text = labels[i].substr(0, 60);
+    std::vector<char> quads(64 * 1024);
+    int n = stb_easy_font_print(0, 0, text.data(), nullptr, quads.data(), static_cast<int>(quads.size()));
+    const int scale = std::max(1, ch / 200);
+    const float* q = reinterpret_cast<const float*>(quads.data());
+    for (int k = 0; k < n; ++k) {  // each quad is 4 vertices of x, y, z, colour (16 bytes)
+      const float* v = q + static_cast<size_t>(k) * 16;
+      int x0 = static_cast<int>(v[0]), y0 = static_cast<int>(v[1]);
+      int x1 = static_cast<int>(v[8]), y1 = static_cast<int>(v[9]);
+      for (int y = y0 * scale; y < y1 * scale; ++y)
+        for (int x = x0 * scale; x < x1 * scale; ++x) {
+          int px = ox + 8 + x, py = oy + 8 + y;
+          if (px < ox || px >= ox + cw || py < oy || py >= oy + ch) continue;
+          unsigned char* d = &sheet.rgb[(static_cast<size_t>(py) * sheet.width + px) * 3];
+          d[0] = d[1] = d[2] = 60;
+        }
+    }
+  }
+  return sheet;
 }
 
 }  // namespace pinna
