@@ -19,14 +19,26 @@
 //   d6          the silhouette's extent across that axis;
 //   theta2, d8  in the horizontal section through the landmark
 //               `canal_entrance` (its height and its x): the rim line is
-//               the outer supporting line of the section that spans the
-//               canal (touching the helix behind and the tragus in front);
+//               the outer supporting line of the pinna's part of the
+//               section (more than kOutside out) that spans the canal
+//               (touching the helix behind and the tragus in front);
 //               theta2 is its angle to the head plane, d8 the depth below it
 //               of the deepest point of the section between those two
 //               touching points, down to 0.5 mm into the head plane (deeper
 //               is the canal's inside).
-// d1-d4, d3 and d7 need the concha's features (crura, incisure) found on the
-// surface; they are not measured yet and come back absent.
+// The concha's measures are found on the relief (the outermost surface seen
+// from the side, less a fitted plane) along straight profiles:
+//   d7          across the notch on the line from the landmark
+//               `incisure_back` to `incisure_front`, its width half-way down
+//               from its lower rim to its floor (the incisure's floor);
+//   d1, d2, d4  up the pinna axis from the canal: the crus of the helix, the
+//               inferior crus and the helix rim above the fossa; d1 from the
+//               crus of the helix down to the incisure's floor, d2 from the
+//               inferior crus to the crus, d4 from the rim to the inferior
+//               crus;
+//   d3          the cavum's greatest width across the axis between the crus
+//               of the helix and the incisure's floor.
+// grammar/README.md (Measurements) gives the details.
 #pragma once
 
 #include <array>

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <vector>
 
 namespace pinna {
@@ -34,9 +35,267 @@ std::vector<P2> hull(std::vector<P2> p) {
   return h;
 }
 
+// The outermost surface seen from the side: a grid over the lateral plane
+// (x, z) holding, per cell, the largest height out of the head plane, less a
+// plane fitted to all of it (so the pinna's flare does not tilt every
+// profile); NaN where nothing stands out (the canal's inside, beyond the ear).
+struct Relief {
+  double x0 = 0, z0 = 0, cell = 0.2;
+  int nx = 0, nz = 0;
+  std::vector<double> h;
+  double at(double x, double z) const {  // bilinear; a hole reads as the head plane
+    double fx = (x - x0) / cell - 0.5, fz = (z - z0) / cell - 0.5;
+    int ix = static_cast<int>(std::floor(fx)), iz = static_cast<int>(std::floor(fz));
+    double tx = fx - ix, tz = fz - iz, sum = 0;
+    for (int k = 0; k < 4; ++k) {
+      int cx = std::clamp(ix + (k & 1), 0, nx - 1), cz = std::clamp(iz + (k >> 1), 0, nz - 1);
+      double v = h[static_cast<size_t>(cz) * nx + cx];
+      if (std::isnan(v)) v = floorLevel;
+      sum += v * ((k & 1) ? tx : 1 - tx) * ((k >> 1) ? tz : 1 - tz);
+    }
+    return sum;
+  }
+  double floorLevel = 0;
+};
+
+Relief relief(const Mesh& mesh, double side, double floorBelow) {
+  Relief r;
+  double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+  for (const Vec3& p : mesh.positions)
+    if (side * p.y > 1.0) {
+      lo[0] = std::min(lo[0], p.x), hi[0] = std::max(hi[0], p.x);
+      lo[1] = std::min(lo[1], p.z), hi[1] = std::max(hi[1], p.z);
+    }
+  if (lo[0] > hi[0]) return r;
+  r.x0 = lo[0] - 1, r.z0 = lo[1] - 1;
+  r.nx = static_cast<int>((hi[0] - lo[0] + 2) / r.cell) + 1;
+  r.nz = static_cast<int>((hi[1] - lo[1] + 2) / r.cell) + 1;
+  r.h.assign(static_cast<size_t>(r.nx) * r.nz, std::nan(""));
+  size_t at = 0;
+  for (int32_t n : mesh.faceSizes) {
+    for (int32_t i = 1; i + 1 < n; ++i) {  // a fan over each face
+      const Vec3* v[3] = {&mesh.positions[static_cast<size_t>(mesh.faceVerts[at])],
+                          &mesh.positions[static_cast<size_t>(mesh.faceVerts[at + static_cast<size_t>(i)])],
+                          &mesh.positions[static_cast<size_t>(mesh.faceVerts[at + static_cast<size_t>(i) + 1])]};
+      double hy[3] = {side * v[0]->y, side * v[1]->y, side * v[2]->y};
+      if (std::max({hy[0], hy[1], hy[2]}) < -floorBelow) continue;
+      double ax = v[0]->x, az = v[0]->z, bx = v[1]->x, bz = v[1]->z, cx = v[2]->x, cz = v[2]->z;
+      double det = (bx - ax) * (cz - az) - (cx - ax) * (bz - az);
+      if (std::abs(det) < 1e-12) continue;
+      int i0 = std::max(0, static_cast<int>((std::min({ax, bx, cx}) - r.x0) / r.cell));
+      int i1 = std::min(r.nx - 1, static_cast<int>((std::max({ax, bx, cx}) - r.x0) / r.cell));
+      int k0 = std::max(0, static_cast<int>((std::min({az, bz, cz}) - r.z0) / r.cell));
+      int k1 = std::min(r.nz - 1, static_cast<int>((std::max({az, bz, cz}) - r.z0) / r.cell));
+      for (int k = k0; k <= k1; ++k)
+        for (int j = i0; j <= i1; ++j) {
+          double px = r.x0 + (j + 0.5) * r.cell, pz = r.z0 + (k + 0.5) * r.cell;
+          double w1 = ((px - ax) * (cz - az) - (cx - ax) * (pz - az)) / det;
+          double w2 = ((bx - ax) * (pz - az) - (px - ax) * (bz - az)) / det;
+          if (w1 < 0 || w2 < 0 || w1 + w2 > 1) continue;
+          double hv = hy[0] + w1 * (hy[1] - hy[0]) + w2 * (hy[2] - hy[0]);
+          double& cell = r.h[static_cast<size_t>(k) * r.nx + j];
+          if (std::isnan(cell) || hv > cell) cell = hv;
+        }
+    }
+    at += static_cast<size_t>(n);
+  }
+  // Fit h = a + b x + c z over the pinna (least squares, 3x3 normal equations).
+  double m[3][4] = {};
+  for (int k = 0; k < r.nz; ++k)
+    for (int j = 0; j < r.nx; ++j) {
+      double v = r.h[static_cast<size_t>(k) * r.nx + j];
+      if (std::isnan(v) || v < 1.0) continue;
+      double row[3] = {1, r.x0 + (j + 0.5) * r.cell, r.z0 + (k + 0.5) * r.cell};
+      for (int a = 0; a < 3; ++a) {
+        for (int b = 0; b < 3; ++b) m[a][b] += row[a] * row[b];
+        m[a][3] += row[a] * v;
+      }
+    }
+  for (int c = 0; c < 3; ++c) {  // Gauss-Jordan with partial pivoting
+    int piv = c;
+    for (int a = c + 1; a < 3; ++a)
+      if (std::abs(m[a][c]) > std::abs(m[piv][c])) piv = a;
+    if (std::abs(m[piv][c]) < 1e-9) return r;  // degenerate: keep the raw heights
+    for (int b = 0; b < 4; ++b) std::swap(m[c][b], m[piv][b]);
+    for (int a = 0; a < 3; ++a) {
+      if (a == c) continue;
+      double f = m[a][c] / m[c][c];
+      for (int b = 0; b < 4; ++b) m[a][b] -= f * m[c][b];
+    }
+  }
+  double pa = m[0][3] / m[0][0], pb = m[1][3] / m[1][1], pc = m[2][3] / m[2][2];
+  for (int k = 0; k < r.nz; ++k)
+    for (int j = 0; j < r.nx; ++j) {
+      double& v = r.h[static_cast<size_t>(k) * r.nx + j];
+      if (!std::isnan(v)) v -= pa + pb * (r.x0 + (j + 0.5) * r.cell) + pc * (r.z0 + (k + 0.5) * r.cell);
+    }
+  r.floorLevel = -floorBelow - pa - pb * (r.x0 + r.nx * r.cell / 2) - pc * (r.z0 + r.nz * r.cell / 2);
+  return r;
+}
+
+// The relief along a line from `o` in direction `d` (unit, lateral plane),
+// sampled every 0.1 mm from 0 to `len` and smoothed over 1 mm.
+struct Profile {
+  static constexpr double kStep = 0.1;
+  std::vector<double> v;
+  double pos(size_t i) const { return static_cast<double>(i) * kStep; }
+};
+
+Profile profile(const Relief& r, P2 o, P2 d, double len) {
+  Profile p;
+  size_t n = static_cast<size_t>(len / Profile::kStep) + 1;
+  std::vector<double> raw(n);
+  for (size_t i = 0; i < n; ++i) raw[i] = r.at(o[0] + d[0] * p.pos(i), o[1] + d[1] * p.pos(i));
+  p.v.resize(n);
+  const int half = 5;
+  for (size_t i = 0; i < n; ++i) {
+    double sum = 0;
+    int cnt = 0;
+    for (int k = -half; k <= half; ++k) {
+      long j = static_cast<long>(i) + k;
+      if (j < 0 || j >= static_cast<long>(n)) continue;
+      sum += raw[static_cast<size_t>(j)], ++cnt;
+    }
+    p.v[i] = sum / cnt;
+  }
+  return p;
+}
+
+// A rise met walking out along a profile from a valley: a ridge (it rises
+// and falls again by `prominence` mm) or the step up to a plateau (it rises
+// by `prominence`, then gains under 0.3 mm over 3 mm). `wall` is where it is
+// half-way from the valley's floor to its top; `top` is the ridge's crest or
+// where the plateau begins.
+struct Rise {
+  double wall = 0, top = 0;
+};
+
+std::optional<Rise> riseFrom(const Profile& p, double from, double prominence = 1.0) {
+  const size_t flat = static_cast<size_t>(3.0 / Profile::kStep);
+  size_t i0 = static_cast<size_t>(std::max(0.0, from) / Profile::kStep);
+  if (i0 >= p.v.size()) return std::nullopt;
+  size_t lowAt = i0, highAt = i0;
+  bool rising = false;
+  for (size_t i = i0; i < p.v.size(); ++i) {
+    if (!rising) {
+      if (p.v[i] < p.v[lowAt]) lowAt = i;
+      if (p.v[i] - p.v[lowAt] >= prominence) rising = true, highAt = i;
+      continue;
+    }
+    if (p.v[i] > p.v[highAt]) highAt = i;
+    bool fell = p.v[highAt] - p.v[i] >= prominence;
+    bool levelled = i >= highAt + flat || (i >= lowAt + flat && p.v[i] - p.v[i - flat] < 0.3);
+    if (fell || levelled || i + 1 == p.v.size()) {
+      double mid = 0.5 * (p.v[lowAt] + p.v[highAt]);
+      size_t w = lowAt;
+      while (w < highAt && p.v[w] < mid) ++w;
+      return Rise{p.pos(w), p.pos(highAt)};
+    }
+  }
+  return std::nullopt;
+}
+
+// Where a profile that starts in the canal leaves it: past the samples at
+// the hole's level and the steep side of its rim.
+double outOfCanal(const Profile& p, double holeLevel) {
+  size_t i = 0;
+  while (i < p.v.size() && p.v[i] < holeLevel + 0.5) ++i;
+  const size_t k = static_cast<size_t>(0.5 / Profile::kStep);
+  while (i + k < p.v.size() && p.v[i + k] - p.v[i] > 0.5) ++i;
+  return p.pos(std::min(i, p.v.size() - 1));
+}
+
 constexpr double kOutside = 1.0;  // mm outside the head plane that count as pinna
 constexpr double kFloor = 0.5;    // mm into the head a section still counts (not the canal's inside)
 constexpr double kDeg = 180.0 / 3.14159265358979323846;
+
+// d1-d4, d3 and d7 on the relief, along the pinna axis through the canal
+// entrance and across it. See measure.hpp for the definitions.
+void measureConcha(const Mesh& mesh, double side, P2 c, double axisAngle,
+                   const std::optional<std::array<P2, 2>>& incisure, Measurement& out) {
+  Relief r = relief(mesh, side, kFloor);
+  if (r.h.empty()) return;
+  const P2 up{-std::sin(axisAngle), std::cos(axisAngle)}, fwd{std::cos(axisAngle), std::sin(axisAngle)};
+  const P2 back{-fwd[0], -fwd[1]};
+  auto along = [](P2 o, P2 d, double s) { return P2{o[0] + d[0] * s, o[1] + d[1] * s}; };
+  const double reach = 60;  // mm: beyond any pinna
+  Profile pu = profile(r, c, up, reach);
+  std::optional<P2> notchFloor;  // the floor of the intertragic incisure
+  // d7: along the line from the antitragus to the tragus that the landmarks
+  // give, the notch's width half-way down from the lower of its two rims (the
+  // crests of the antitragus and the tragus) to its floor.
+  if (!incisure) {
+    out.why[6] = "needs the landmarks 'incisure_back' (on the antitragus) and 'incisure_front' (on the tragus)";
+  } else {
+    P2 a = (*incisure)[0], b = (*incisure)[1];
+    double len = std::hypot(b[0] - a[0], b[1] - a[1]);
+    if (len < 0.5) {
+      out.why[6] = "the landmarks 'incisure_back' and 'incisure_front' are at the same place";
+    } else {
+      P2 d{(b[0] - a[0]) / len, (b[1] - a[1]) / len};
+      const double pad = 3;
+      Profile pn = profile(r, along(a, d, -pad), d, len + 2 * pad);
+      // The notch's floor: the lowest point between the two landmarks; its
+      // rims: walking out from the floor, where the surface stops rising.
+      // The floor is also the lower end of d1.
+      size_t lo = static_cast<size_t>(pad / Profile::kStep), hi = pn.v.size() - 1 - lo, floor = lo;
+      for (size_t i = lo; i <= hi; ++i)
+        if (pn.v[i] < pn.v[floor]) floor = i;
+      size_t rimB = floor, rimF = floor;
+      while (rimB > 0 && pn.v[rimB - 1] >= pn.v[rimB] - 0.01) --rimB;
+      while (rimF + 1 < pn.v.size() && pn.v[rimF + 1] >= pn.v[rimF] - 0.01) ++rimF;
+      if (pn.v[rimB] - pn.v[floor] < 0.25 || pn.v[rimF] - pn.v[floor] < 0.25)
+        out.why[6] = "no notch found between the tragus and the antitragus";
+      else {
+        double level = 0.5 * (pn.v[floor] + std::min(pn.v[rimB], pn.v[rimF]));
+        size_t wb = floor, wf = floor;
+        while (wb > rimB && pn.v[wb] < level) --wb;
+        while (wf < rimF && pn.v[wf] < level) ++wf;
+        out.value[6] = pn.pos(wf) - pn.pos(wb);
+        notchFloor = along(along(a, d, -pad), d, pn.pos(floor));
+      }
+    }
+  }
+  std::optional<Rise> crus = riseFrom(pu, outOfCanal(pu, r.floorLevel));  // the crus of the helix
+  // The incisure's floor, as a distance down the axis from the canal.
+  std::optional<double> lip;
+  if (notchFloor) lip = (c[0] - (*notchFloor)[0]) * up[0] + (c[1] - (*notchFloor)[1]) * up[1];
+  std::optional<Rise> inferior, top;
+  if (crus) inferior = riseFrom(pu, crus->top);        // the inferior crus of the antihelix
+  if (inferior) top = riseFrom(pu, inferior->top);     // the helix rim above the fossa
+  if (crus && lip) out.value[0] = crus->top + *lip;
+  else out.why[0] = !crus ? "no crus of the helix found above the canal on the pinna axis"
+                          : out.why[6].empty() ? "no incisure floor found" : out.why[6];
+  if (crus && inferior) out.value[1] = inferior->top - crus->top;
+  else out.why[1] = "no inferior crus found above the crus of the helix on the pinna axis";
+  if (inferior && top) out.value[3] = top->wall - inferior->top;
+  else out.why[3] = "no rim found above the triangular fossa on the pinna axis";
+  // d3: the cavum's width across the axis over the middle half of its
+  // height (between the crus of the helix and the incisure's floor): on lines
+  // across the axis every 0.5 mm, from the posterior wall of the concha to its
+  // front wall (past the canal's mouth where the line crosses it), each at
+  // half its height; the median of those widths.
+  if (crus && lip) {
+    std::vector<double> widths;
+    double lo = -*lip, hi = crus->top, span = hi - lo;
+    for (double sa = lo + 0.25 * span; sa <= lo + 0.75 * span + 1e-9; sa += 0.5) {
+      P2 o = along(c, up, sa);
+      Profile pb = profile(r, o, back, reach), pf = profile(r, o, fwd, reach);
+      std::optional<Rise> wb = riseFrom(pb, outOfCanal(pb, r.floorLevel), 0.7);
+      std::optional<Rise> wf = riseFrom(pf, outOfCanal(pf, r.floorLevel), 0.7);
+      if (wb && wf) widths.push_back(wb->wall + wf->wall);
+    }
+    if (!widths.empty()) {
+      std::sort(widths.begin(), widths.end());
+      size_t m = widths.size() / 2;
+      out.value[2] = widths.size() % 2 ? widths[m] : 0.5 * (widths[m - 1] + widths[m]);
+    } else {
+      out.why[2] = "no concha walls found across the cavum";
+    }
+  } else {
+    out.why[2] = out.why[0];
+  }
+}
 
 }  // namespace
 
@@ -113,8 +372,13 @@ bool measurePinna(const Mesh& mesh, const std::map<std::string, Vec3>& landmarks
       }
       at += static_cast<size_t>(n);
     }
-    // The rim line: the hull edge on the outer side whose span in x holds the canal.
-    std::vector<P2> sh = hull(section);
+    // The rim line: the hull edge on the outer side whose span in x holds the
+    // canal, over the pinna only (the head's own surface, within kOutside of
+    // its plane, would otherwise carry the line past the tragus).
+    std::vector<P2> rims;
+    for (const P2& q : section)
+      if (q[1] > kOutside) rims.push_back(q);
+    std::vector<P2> sh = hull(rims);
     bool found = false;
     P2 r0{}, r1{};
     for (size_t i = 0; i < sh.size() && !found; ++i) {
@@ -137,8 +401,15 @@ bool measurePinna(const Mesh& mesh, const std::map<std::string, Vec3>& landmarks
       out.value[7] = deepest;
     }
   }
-  const char* features = "needs the concha's features found on the surface: not measured yet";
-  for (int i : {0, 1, 2, 3, 6}) out.why[static_cast<size_t>(i)] = features;
+  if (canal == landmarks.end()) {
+    for (int i : {0, 1, 2, 3, 6}) out.why[static_cast<size_t>(i)] = noCanal;
+    return true;
+  }
+  std::optional<std::array<P2, 2>> incisure;
+  auto ib = landmarks.find("incisure_back"), ifr = landmarks.find("incisure_front");
+  if (ib != landmarks.end() && ifr != landmarks.end())
+    incisure = std::array<P2, 2>{P2{ib->second.x, ib->second.z}, P2{ifr->second.x, ifr->second.z}};
+  measureConcha(mesh, side, {canal->second.x, canal->second.z}, bestA, incisure, out);
   return true;
 }
 

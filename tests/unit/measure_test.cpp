@@ -110,6 +110,101 @@ TEST(Measure, AnInclinedSlabGivesFlareAndDepth) {
   EXPECT_LT(*m.value[4], 55);
 }
 
+// A relief whose features sit where the answers are known: a plate 3 mm out
+// of the head plane (a right ear), the pinna axis vertical through the canal
+// at the origin. Across the axis run the crus of the helix (a ridge at z = 8)
+// and the inferior crus (z = 15); from z = 27 up the helix rim is a plateau
+// 4 mm higher. Along the axis run the concha's posterior wall (x = -8) and
+// its front wall (x = 4); at z = -10 the antitragus (x = -3) and the tragus
+// (x = 4) are bumps with the notch between them.
+double gauss(double d, double sigma) { return std::exp(-d * d / (2 * sigma * sigma)); }
+
+double reliefHeight(double x, double z) {
+  double h = 3;
+  double across = gauss(std::max(0.0, std::abs(x + 2) - 5), 1.0);  // the crura span x = -7 .. 3
+  h += 3 * gauss(z - 8, 1.2) * across + 3 * gauss(z - 15, 1.2) * across;
+  h += 4 / (1 + std::exp(-(z - 27) / 0.6));
+  double along = gauss(std::max(0.0, std::abs(z + 2) - 7), 1.0);  // the walls span z = -9 .. 5
+  h += 3 * gauss(x + 8, 1.5) * along + 3 * gauss(x - 4, 1.5) * along;
+  h += 3 * gauss(std::hypot(x + 3, z + 10), 1.3) + 3 * gauss(std::hypot(x - 4, z + 10), 1.3);
+  return h;
+}
+
+Mesh reliefPlate() {
+  Mesh m;
+  const double step = 0.25, x0 = -20, z0 = -25;
+  const int nx = 161, nz = 281;
+  for (int k = 0; k < nz; ++k)
+    for (int j = 0; j < nx; ++j) {
+      double x = x0 + j * step, z = z0 + k * step;
+      m.positions.push_back({x, -reliefHeight(x, z), z});
+    }
+  for (int k = 0; k + 1 < nz; ++k)
+    for (int j = 0; j + 1 < nx; ++j) {
+      int a = k * nx + j;
+      m.faceSizes.push_back(4);
+      m.faceVerts.insert(m.faceVerts.end(), {a, a + 1, a + nx + 1, a + nx});
+    }
+  m.facePart.assign(m.faceSizes.size(), 0);
+  m.partNames = {"relief"};
+  return triangulated(m);
+}
+
+// Where walking along x = 0 (or z = zLine across) from `from` the analytic
+// profile first reaches half-way between `floor` and `top`.
+double halfWay(double from, double dir, double floor, double top, bool alongAxis, double line) {
+  double level = 0.5 * (floor + top);
+  for (double s = from;; s += dir * 0.001) {
+    double h = alongAxis ? reliefHeight(line, s) : reliefHeight(s, line);
+    if (h >= level) return s;
+  }
+}
+
+TEST(Measure, TheConchasFeaturesAreFoundWhereTheyAre) {
+  Mesh plate = reliefPlate();
+  std::map<std::string, Vec3> marks = {{"canal_entrance", Vec3(0, 0, 0)},
+                                       {"axis_top", Vec3(0, 0, 30)},
+                                       {"axis_bottom", Vec3(0, 0, -30)},
+                                       {"incisure_back", Vec3(-3, 0, -10)},
+                                       {"incisure_front", Vec3(4, 0, -10)}};
+  Measurement m;
+  std::string err;
+  ASSERT_TRUE(measurePinna(plate, marks, m, err)) << err;
+  for (int i : {0, 1, 2, 3, 6}) ASSERT_TRUE(m.value[static_cast<size_t>(i)]) << kMeasureNames[static_cast<size_t>(i)] << ": " << m.why[static_cast<size_t>(i)];
+  // d7: the notch between the bumps at x = -3 and x = 4 on z = -10; its
+  // floor and rims from the analytic profile, its width half-way down.
+  double floorX = 0, floorH = 1e9;
+  for (double x = -3; x <= 4; x += 0.001)
+    if (reliefHeight(x, -10) < floorH) floorH = reliefHeight(x, -10), floorX = x;
+  double rimB = -1e9, rimF = -1e9;
+  for (double x = -6; x <= floorX; x += 0.001) rimB = std::max(rimB, reliefHeight(x, -10));
+  for (double x = floorX; x <= 7; x += 0.001) rimF = std::max(rimF, reliefHeight(x, -10));
+  double level = std::min(rimB, rimF);
+  double d7 = halfWay(floorX, 1, floorH, level, false, -10) - halfWay(floorX, -1, floorH, level, false, -10);
+  EXPECT_NEAR(*m.value[6], d7, 0.25);
+  // d1: from the crest of the crus of the helix (z = 8) to the notch's floor
+  // (z = -10), on the axis; d2: crest to crest, 15 - 8; d4: from the
+  // inferior crus's crest up to the rim's wall, half-way up the plateau.
+  EXPECT_NEAR(*m.value[0], 18, 0.25);
+  EXPECT_NEAR(*m.value[1], 7, 0.25);
+  double valley = 1e9;
+  for (double z = 15; z <= 27; z += 0.001) valley = std::min(valley, reliefHeight(0, z));
+  double rimWall = halfWay(20, 1, valley, reliefHeight(0, 34), true, 0);
+  EXPECT_NEAR(*m.value[3], rimWall - 15, 0.25);
+  // d3: between the walls at x = -8 and x = 4, each at half its height.
+  double d3 = halfWay(-2, 1, reliefHeight(-2, 0), reliefHeight(4, 0), false, 0) -
+              halfWay(-2, -1, reliefHeight(-2, 0), reliefHeight(-8, 0), false, 0);
+  EXPECT_NEAR(*m.value[2], d3, 0.25);
+  // Without the incisure landmarks there is no notch, so neither d7 nor d1.
+  marks.erase("incisure_back");
+  Measurement n;
+  ASSERT_TRUE(measurePinna(plate, marks, n, err));
+  EXPECT_FALSE(n.value[6]);
+  EXPECT_FALSE(n.value[0]);
+  EXPECT_NE(n.why[6].find("incisure_back"), std::string::npos);
+  EXPECT_TRUE(n.value[1]);
+}
+
 TEST(Measure, JsonHasExactlyTheTenKeys) {
   Measurement m;
   m.value[4] = 64.2;
