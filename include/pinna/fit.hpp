@@ -5,6 +5,8 @@
 // built surface measures (measure.hpp) as the targets ask. Each step builds
 // at preview quality and measures; steps are Broyden's: the first moves each
 // param by its own error, later ones learn how the measures move together.
+// For a final-quality output the fit then goes on with final builds, which
+// measure a little differently, from where the preview steps left it.
 #pragma once
 
 #include <map>
@@ -20,14 +22,19 @@ namespace pinna {
 struct FitOptions {
   double lengthTolerance = 0.005;  // relative, for d1-d8
   double angleTolerance = 0.25;    // degrees, for theta1 and theta2
-  int maxSteps = 12;
+  double finalLengthTolerance = 0.015;  // the same, for the final builds' polish
+  double finalAngleTolerance = 0.5;
+  int maxSteps = 12;        // preview builds
   int threads = 0;
+  Quality quality = Quality::Preview;  // Final: then polish with final builds
+  int finalSteps = 3;       // final builds after the first, at most
 };
 
 struct FitResult {
   std::vector<Define> defines;      // the fitted params, as -D would give them
   Measurement measured;             // of the last build
-  int builds = 0;
+  int builds = 0;                   // preview
+  int finalBuilds = 0;
   bool converged = false;
   std::vector<std::string> unmeasured;  // targets measure cannot take yet: left as given
 };

@@ -33,16 +33,17 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
   // The targets measure can take; the others are applied as given.
   std::vector<int> fit;
   std::map<int, double> param = targets;
+  Quality quality = Quality::Preview;
   auto build = [&](Measurement& m, Diagnostics& sink) {
     EvalOptions eo = base;
     for (const auto& [i, v] : param) eo.defines.push_back({kMeasureNames[static_cast<size_t>(i)], measureValueText(i, v)});
     Scene scene = evaluateFile(path, eo, sink);
     if (sink.hasErrors()) return false;
     BuildOptions bo;
-    bo.quality = Quality::Preview;
+    bo.quality = quality;
     bo.threads = opts.threads;
     std::vector<ExportNode> nodes = buildScene(scene, bo, sink);
-    ++out.builds;
+    ++(quality == Quality::Preview ? out.builds : out.finalBuilds);
     if (sink.hasErrors() || nodes.empty()) return false;
     Mesh all;
     for (const ExportNode& n : nodes) all.append(n.mesh);
@@ -52,6 +53,12 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
     std::string err;
     if (!measurePinna(all, marks, m, err)) {
       sink.error({}, "cannot measure the ear to fit it: " + err);
+      return false;
+    }
+    for (int i : fit) {  // a step that loses a feature being fitted is a failed step
+      if (m.value[static_cast<size_t>(i)]) continue;
+      sink.error({}, std::string("cannot measure ") + kMeasureNames[static_cast<size_t>(i)] + " to fit it: " +
+                         m.why[static_cast<size_t>(i)]);
       return false;
     }
     return true;
@@ -72,9 +79,11 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
     return r;
   };
   auto close = [&](const Eigen::VectorXd& r) {
+    const bool polishing = quality == Quality::Final;  // final builds are dear: a looser finish
     for (Eigen::Index k = 0; k < n; ++k) {
       int i = fit[static_cast<size_t>(k)];
-      double tol = i >= 8 ? opts.angleTolerance : opts.lengthTolerance * std::abs(targets.at(i));
+      double tol = i >= 8 ? (polishing ? opts.finalAngleTolerance : opts.angleTolerance)
+                          : (polishing ? opts.finalLengthTolerance : opts.lengthTolerance) * std::abs(targets.at(i));
       if (std::abs(r[k]) > tol) return false;
     }
     return true;
@@ -83,14 +92,31 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
   Eigen::VectorXd x(n), r = residual(m);
   for (Eigen::Index k = 0; k < n; ++k) x[k] = param[fit[static_cast<size_t>(k)]];
   out.converged = close(r);
-  while (!out.converged && out.builds < opts.maxSteps) {
-    Eigen::VectorXd step = -jacobian.fullPivLu().solve(r);
+  // One Broyden step from x; false when no build (of up to four halvings) succeeds.
+  // A trust region: each param stays within half to one and a half times
+  // its target (lengths) or 20 degrees of it (angles), so a measure that
+  // stops following its param (a feature at the end of its travel) cannot
+  // send the step away.
+  auto bounded = [&](Eigen::VectorXd step) {
     if (!step.allFinite()) step = -r;
-    // A step whose build fails (the params went past what the script can
-    // make) is halved, up to three times; then the fit stops where it is.
+    double scale = 1;
+    for (Eigen::Index k = 0; k < n; ++k) {
+      int i = fit[static_cast<size_t>(k)];
+      double t = targets.at(i);
+      double lo = i >= 8 ? t - 20 : 0.5 * t, hi = i >= 8 ? t + 20 : 1.5 * t;
+      double next = x[k] + step[k];
+      if (next > hi && step[k] > 0) scale = std::min(scale, std::max(0.0, (hi - x[k]) / step[k]));
+      if (next < lo && step[k] < 0) scale = std::min(scale, std::max(0.0, (lo - x[k]) / step[k]));
+    }
+    return Eigen::VectorXd(step * scale);
+  };
+  auto stepOnce = [&](int& budget) {
+    Eigen::VectorXd step = bounded(-jacobian.fullPivLu().solve(r));
+    if (step.norm() == 0) return false;  // at the edge of the region: nothing left to try
     Measurement nm;
     bool built = false;
-    for (int tries = 0; tries < 4 && !built && out.builds < opts.maxSteps; ++tries, step *= 0.5) {
+    for (int tries = 0; tries < 4 && !built && budget > 0; ++tries, step *= 0.5) {
+      --budget;
       Eigen::VectorXd next = x + step;
       for (Eigen::Index k = 0; k < n; ++k) param[fit[static_cast<size_t>(k)]] = next[k];
       Diagnostics attempt;
@@ -99,15 +125,37 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
     }
     if (!built) {
       for (Eigen::Index k = 0; k < n; ++k) param[fit[static_cast<size_t>(k)]] = x[k];
-      break;
+      return false;
     }
     Eigen::VectorXd next = x + step;
     Eigen::VectorXd nr = residual(nm);
-    // Broyden's update: the Jacobian now maps this step to the change it made.
     double ss = step.squaredNorm();
     if (ss > 0) jacobian += ((nr - r) - jacobian * step) * step.transpose() / ss;
+    // Each measure grows with its own param; the surface is measured to
+    // 0.1 mm, so a small step can seem to change nothing. Keep each
+    // diagonal term from collapsing, so the next step is never empty.
+    for (Eigen::Index k = 0; k < n; ++k) jacobian(k, k) = std::max(jacobian(k, k), 0.2);
     x = next, r = nr, m = nm;
     out.converged = close(r);
+    return true;
+  };
+  int budget = opts.maxSteps - out.builds;
+  while (!out.converged && budget > 0)
+    if (!stepOnce(budget)) break;
+  // Preview and final builds measure a little differently (fairing and
+  // subdivision round the features off): polish at the output's quality.
+  if (opts.quality == Quality::Final && n > 0) {
+    quality = Quality::Final;
+    Measurement fm;
+    Diagnostics attempt;
+    if (build(fm, attempt)) {
+      m = fm;
+      r = residual(fm);
+      out.converged = close(r);
+      int polish = opts.finalSteps;
+      while (!out.converged && polish > 0)
+        if (!stepOnce(polish)) break;
+    }
   }
   out.measured = m;
   for (const auto& [i, v] : param) out.defines.push_back({kMeasureNames[static_cast<size_t>(i)], measureValueText(i, v)});

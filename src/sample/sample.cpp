@@ -47,6 +47,7 @@ void buildEar(const SampleOptions& opts, const std::vector<bool>& declared, Samp
     } else if (!targets.empty()) {
       FitOptions fo;
       fo.threads = 1;
+      fo.quality = opts.build.quality;
       if (fitToMeasures(opts.script, eo, targets, fo, ear.fit, diags))
         eo.defines.insert(eo.defines.end(), ear.fit.defines.begin(), ear.fit.defines.end());
     }
@@ -106,7 +107,7 @@ std::string sampledEarJson(const SampleOptions& opts, const SampledEar& ear) {
   nlohmann::ordered_json params;
   for (const Define& d : ear.fit.defines) params[d.name] = d.value;
   j["params"] = params;
-  j["fit"] = {{"builds", ear.fit.builds}, {"converged", ear.fit.converged}};
+  j["fit"] = {{"builds", ear.fit.builds}, {"final_builds", ear.fit.finalBuilds}, {"converged", ear.fit.converged}};
   j["units"] = {{"d1-d8", "mm"}, {"theta1-theta2", "deg"}};
   j["applied"] = ear.applied;
   return j.dump(2) + "\n";

@@ -116,7 +116,8 @@ TEST(Sample, EachEarIsFittedToItsDrawnMeasures) {
   ASSERT_EQ(r.status, 0) << r.err;
   nlohmann::json j = nlohmann::json::parse(test::readText((dir / "ear-0001.json").string()));
   EXPECT_GE(j["fit"]["builds"].get<int>(), 2);
-  EXPECT_EQ(j["params"].size(), 4u);
+  EXPECT_EQ(j["params"].size(), 10u);  // every measure is a param of the default ear
+  for (const char* m : kMeasureNames) EXPECT_TRUE(j["measured"][m].is_number()) << m;
   // Unfitted, this ear would measure d5 about 3.5% short and theta1 about 2 degrees off.
   double d5 = j["requested"]["d5"], t1 = j["requested"]["theta1"];
   EXPECT_NEAR(j["measured"]["d5"].get<double>(), d5, 0.03 * d5);
