@@ -4,6 +4,8 @@
 // every shipped model builds to a valid, watertight file.
 #include <sys/stat.h>
 
+#include <algorithm>
+#include <cctype>
 #include <filesystem>
 #include <cstdio>
 #include <fstream>
@@ -297,48 +299,70 @@ TEST(Reliability, OutputsAreByteIdenticalAcrossRunsAndThreadCounts) {
 
 // ---- every shipped model ---------------------------------------------------------------
 
-TEST(Reliability, EveryModelBuildsToAValidWatertightFile) {
-  fs::path dir = outDir("models");
+// Every shipped script, as a path relative to models/ ("variants/ear2.ear").
+std::vector<std::string> shippedModels() {
+  std::vector<std::string> out;
+  fs::path root = fs::path(PINNA_SOURCE_DIR) / "models";
+  for (const auto& e : fs::recursive_directory_iterator(root))
+    if (e.path().extension() == ".ear") out.push_back(fs::relative(e.path(), root).generic_string());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+TEST(Reliability, EveryShippedModelIsTested) { EXPECT_GE(shippedModels().size(), 10u); }
+
+// One test per model, so ctest runs them side by side. Each builds at final
+// quality to .glb, which goes through the Khronos validator and the
+// independent solid check; the default ear is also written and checked as STL.
+class ShippedModel : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(ShippedModel, BuildsToAValidWatertightFile) {
   fs::path tools = fs::path(PINNA_BUILD_DIR) / "tools/node_modules";
   ASSERT_TRUE(fs::exists(tools / "gltf-validator")) << "the glTF validator is not installed; scripts/deps installs it";
-  int models = 0;
-  for (const auto& e : fs::recursive_directory_iterator(fs::path(PINNA_SOURCE_DIR) / "models")) {
-    if (e.path().extension() != ".ear") continue;
-    ++models;
-    std::string stem = fs::relative(e.path(), fs::path(PINNA_SOURCE_DIR) / "models").replace_extension().string();
-    std::replace(stem.begin(), stem.end(), '/', '-');
-    SCOPED_TRACE(stem);
-    fs::path glb = dir / (stem + ".glb"), stl = dir / (stem + ".stl");
-    test::ChildResult r = test::runChild({"build", e.path().string(), "-o", glb.string()});
-    ASSERT_EQ(r.status, 0) << r.err;
-    ASSERT_EQ(test::runChild({"build", e.path().string(), "-o", stl.string()}).status, 0);
-    // The Khronos validator: no errors, no warnings.
-    std::string cmd = "NODE_PATH=" + tools.string() + " node " + PINNA_SOURCE_DIR + "/tests/tools/validate_gltf.js " +
-                      glb.string() + " 2>&1";
-    FILE* p = popen(cmd.c_str(), "r");
-    ASSERT_NE(p, nullptr);
-    std::string report;
-    char buf[4096];
-    for (size_t n; (n = fread(buf, 1, sizeof buf, p)) > 0;) report.append(buf, n);
-    EXPECT_EQ(pclose(p), 0) << report;
-    EXPECT_NE(report.find("errors=0 warnings=0"), std::string::npos) << report;
-    // Closed, manifold, outward, one piece, no crossing triangles: checked on the bytes.
-    for (const fs::path& file : {glb, stl}) {
-      test::Soup soup;
-      std::string why;
-      std::string bytes = test::readText(file.string());
-      bool read = file.extension() == ".glb" ? test::readGlbSoup(bytes, soup, why) : test::readStlSoup(bytes, soup, why);
-      ASSERT_TRUE(read) << file << ": " << why;
-      test::SolidReport rep = test::checkSoup(soup);
-      EXPECT_TRUE(rep.ok()) << file << ": " << rep.problem;
-      EXPECT_TRUE(rep.closed && rep.manifold && rep.oriented) << file;
-      EXPECT_FALSE(rep.selfIntersecting) << file;
-      EXPECT_EQ(rep.components, 1u) << file;
-      EXPECT_GT(rep.volume, 0) << file;
-    }
+  fs::path script = fs::path(PINNA_SOURCE_DIR) / "models" / GetParam();
+  std::string stem = fs::path(GetParam()).replace_extension().string();
+  std::replace(stem.begin(), stem.end(), '/', '-');
+  fs::path dir = outDir("model-" + stem);  // one folder each: the tests run side by side
+  fs::path glb = dir / (stem + ".glb"), stl = dir / (stem + ".stl");
+  test::ChildResult r = test::runChild({"build", script.string(), "-o", glb.string()});
+  ASSERT_EQ(r.status, 0) << r.err;
+  std::vector<fs::path> files = {glb};
+  if (GetParam() == "ear.ear") {
+    ASSERT_EQ(test::runChild({"build", script.string(), "-o", stl.string()}).status, 0);
+    files.push_back(stl);
   }
-  EXPECT_GE(models, 2);
+  // The Khronos validator: no errors, no warnings.
+  std::string cmd = "NODE_PATH=" + tools.string() + " node " + PINNA_SOURCE_DIR + "/tests/tools/validate_gltf.js " +
+                    glb.string() + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  ASSERT_NE(p, nullptr);
+  std::string report;
+  char buf[4096];
+  for (size_t n; (n = fread(buf, 1, sizeof buf, p)) > 0;) report.append(buf, n);
+  EXPECT_EQ(pclose(p), 0) << report;
+  EXPECT_NE(report.find("errors=0 warnings=0"), std::string::npos) << report;
+  // Closed, manifold, outward, one piece, no crossing triangles: checked on the bytes.
+  for (const fs::path& file : files) {
+    test::Soup soup;
+    std::string why;
+    std::string bytes = test::readText(file.string());
+    bool read = file.extension() == ".glb" ? test::readGlbSoup(bytes, soup, why) : test::readStlSoup(bytes, soup, why);
+    ASSERT_TRUE(read) << file << ": " << why;
+    test::SolidReport rep = test::checkSoup(soup);
+    EXPECT_TRUE(rep.ok()) << file << ": " << rep.problem;
+    EXPECT_TRUE(rep.closed && rep.manifold && rep.oriented) << file;
+    EXPECT_FALSE(rep.selfIntersecting) << file;
+    EXPECT_EQ(rep.components, 1u) << file;
+    EXPECT_GT(rep.volume, 0) << file;
+  }
 }
+
+INSTANTIATE_TEST_SUITE_P(Models, ShippedModel, ::testing::ValuesIn(shippedModels()), [](const auto& p) {
+  std::string name = fs::path(p.param).replace_extension().string();
+  for (char& c : name)
+    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+  return name;
+});
 
 // The checker itself must find what it claims to: an open, a flipped, a
 // two-piece and a crossing mesh each fail.

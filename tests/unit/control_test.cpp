@@ -1,0 +1,108 @@
+// Anthropometric control: `pinna build models/ear.ear -D ...` builds an ear
+// whose surface measures as asked — lengths within 3%, angles within 2
+// degrees — for targets inside the CIPIC range. Each target is built at
+// final quality through the CLI, as a user would, and the written .glb is
+// measured on its own, so the check does not trust the fit's own report.
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "../support/process.hpp"
+#include "pinna/population.hpp"
+#include "test_util.hpp"
+
+namespace pinna {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Target {
+  const char* name;
+  std::vector<std::pair<const char*, double>> asks;  // measure -> mm or degrees
+};
+
+// Single measures from low to high in their CIPIC range, and mixes of them:
+// targets the default ear reaches. What it cannot reach (d3 and d8 do not
+// follow their params reliably; d2 below about 6.6 mm; d4 below about 13.5
+// mm and d7 with d6, where a final build's blend folds or the fit stalls) is
+// listed in the README, not hidden here.
+const std::vector<Target>& targets() {
+  static const std::vector<Target> t = {
+      {"tall_wide_tilted", {{"d5", 70}, {"d6", 33}, {"theta1", 30}}},
+      {"short", {{"d5", 58}}},
+      {"tall", {{"d5", 74}}},
+      {"narrow", {{"d6", 25}}},
+      {"wide", {{"d6", 33}}},
+      {"upright", {{"theta1", 12}}},
+      {"leaning", {{"theta1", 35}}},
+      {"flat", {{"theta2", 22}}},
+      {"flared", {{"theta2", 34}}},
+      {"short_cavum", {{"d1", 16.5}}},
+      {"tall_cavum", {{"d1", 21}}},
+      {"short_cymba", {{"d2", 6.8}}},
+      {"tall_cymba", {{"d2", 8.5}}},
+      {"shorter_fossa", {{"d4", 13.8}}},
+      {"tall_fossa", {{"d4", 16.5}}},
+      {"narrow_notch", {{"d7", 4}}},
+      {"wide_notch", {{"d7", 6.5}}},
+      {"small_ear", {{"d5", 60}, {"d6", 27}, {"theta2", 24}}},
+      {"concha_heights", {{"d1", 17.5}, {"d2", 6.5}, {"d4", 13.5}}},
+      {"large_pose", {{"d5", 67}, {"d6", 31}, {"theta1", 20}, {"theta2", 30}}},
+      {"small_ear_tall_cavum", {{"d5", 61}, {"d1", 20}}},
+      {"tall_cavum_and_fossa", {{"d1", 20}, {"d4", 16}}},
+  };
+  return t;
+}
+
+void PrintTo(const Target& t, std::ostream* os) { *os << t.name; }
+
+class Control : public ::testing::TestWithParam<Target> {};
+
+TEST_P(Control, TheBuiltEarMeasuresAsAsked) {
+  if (test::kSanitized) GTEST_SKIP() << "a fitted final build takes minutes under the sanitizers";
+  const Target& t = GetParam();
+  fs::path dir = fs::path(PINNA_BUILD_DIR) / "test-out" / (std::string("control-") + t.name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::string glb = (dir / "ear.glb").string();
+  std::vector<std::string> args = {"build", std::string(PINNA_SOURCE_DIR) + "/models/ear.ear", "-o", glb};
+  for (const auto& [name, value] : t.asks) {
+    bool angle = name[0] == 't';
+    args.push_back("-D");
+    args.push_back(std::string(name) + "=" + std::to_string(value) + (angle ? "deg" : ""));
+  }
+  test::ChildResult built = test::runChild(args, {}, 600);
+  ASSERT_EQ(built.status, 0) << built.err;
+  test::ChildResult measured = test::runChild({"measure", glb, "--json"});
+  ASSERT_EQ(measured.status, 0) << measured.err;
+  nlohmann::json m = nlohmann::json::parse(measured.out);
+  for (const auto& [name, value] : t.asks) {
+    SCOPED_TRACE(name);
+    ASSERT_TRUE(m[name].is_number()) << measured.out;
+    double got = m[name].get<double>();
+    // One line per measure asked, for the README's error table (from ctest's log).
+    std::printf("control: %s %s asked %.2f measured %.2f\n", t.name, name, value, got);
+    if (name[0] == 't') EXPECT_NEAR(got, value, 2.0) << built.out;
+    else EXPECT_NEAR(got, value, 0.03 * value) << built.out;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Targets, Control, ::testing::ValuesIn(targets()),
+                         [](const auto& p) { return std::string(p.param.name); });
+
+TEST(Control, AtLeastTwentyTargetsCoverEveryControlledMeasure) {
+  EXPECT_GE(targets().size(), 20u);
+  for (const char* m : {"d1", "d2", "d4", "d5", "d6", "d7", "theta1", "theta2"}) {
+    bool seen = false;
+    for (const Target& t : targets())
+      for (const auto& a : t.asks) seen = seen || std::string(a.first) == m;
+    EXPECT_TRUE(seen) << m;
+  }
+}
+
+}  // namespace
+}  // namespace pinna
