@@ -50,7 +50,7 @@ const std::vector<Target>& targets() {
       {"narrow_notch", {{"d7", 4}}},
       {"wide_notch", {{"d7", 6.5}}},
       {"small_ear", {{"d5", 60}, {"d6", 27}, {"theta2", 24}}},
-      {"concha_heights", {{"d1", 17.5}, {"d2", 6.5}, {"d4", 13.5}}},
+      {"concha_heights", {{"d1", 17.5}, {"d2", 7.2}, {"d4", 14}}},
       {"large_pose", {{"d5", 67}, {"d6", 31}, {"theta1", 20}, {"theta2", 30}}},
       {"small_ear_tall_cavum", {{"d5", 61}, {"d1", 20}}},
       {"tall_cavum_and_fossa", {{"d1", 20}, {"d4", 16}}},
