@@ -1,5 +1,7 @@
 #include "pinna/measure.hpp"
 
+#include <Eigen/Dense>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -99,37 +101,28 @@ Relief relief(const Mesh& mesh, double side, double floorBelow) {
     }
     at += static_cast<size_t>(n);
   }
-  // Fit h = a + b x + c z over the pinna (least squares, 3x3 normal equations).
-  double m[3][4] = {};
+  // Fit h = a + b x + c z over the pinna by least squares (its normal equations).
+  Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
   for (int k = 0; k < r.nz; ++k)
     for (int j = 0; j < r.nx; ++j) {
       double v = r.h[static_cast<size_t>(k) * r.nx + j];
       if (std::isnan(v) || v < 1.0) continue;
-      double row[3] = {1, r.x0 + (j + 0.5) * r.cell, r.z0 + (k + 0.5) * r.cell};
-      for (int a = 0; a < 3; ++a) {
-        for (int b = 0; b < 3; ++b) m[a][b] += row[a] * row[b];
-        m[a][3] += row[a] * v;
-      }
+      Eigen::Vector3d row(1, r.x0 + (j + 0.5) * r.cell, r.z0 + (k + 0.5) * r.cell);
+      normal += row * row.transpose();
+      rhs += row * v;
     }
-  for (int c = 0; c < 3; ++c) {  // Gauss-Jordan with partial pivoting
-    int piv = c;
-    for (int a = c + 1; a < 3; ++a)
-      if (std::abs(m[a][c]) > std::abs(m[piv][c])) piv = a;
-    if (std::abs(m[piv][c]) < 1e-9) return r;  // degenerate: keep the raw heights
-    for (int b = 0; b < 4; ++b) std::swap(m[c][b], m[piv][b]);
-    for (int a = 0; a < 3; ++a) {
-      if (a == c) continue;
-      double f = m[a][c] / m[c][c];
-      for (int b = 0; b < 4; ++b) m[a][b] -= f * m[c][b];
-    }
-  }
-  double pa = m[0][3] / m[0][0], pb = m[1][3] / m[1][1], pc = m[2][3] / m[2][2];
+  Eigen::FullPivLU<Eigen::Matrix3d> lu(normal);
+  if (!lu.isInvertible()) return r;  // degenerate: keep the raw heights
+  const Eigen::Vector3d plane = lu.solve(rhs);
+  auto planeAt = [&](double x, double z) { return plane.dot(Eigen::Vector3d(1, x, z)); };
   for (int k = 0; k < r.nz; ++k)
     for (int j = 0; j < r.nx; ++j) {
       double& v = r.h[static_cast<size_t>(k) * r.nx + j];
-      if (!std::isnan(v)) v -= pa + pb * (r.x0 + (j + 0.5) * r.cell) + pc * (r.z0 + (k + 0.5) * r.cell);
+      if (!std::isnan(v)) v -= planeAt(r.x0 + (j + 0.5) * r.cell, r.z0 + (k + 0.5) * r.cell);
     }
-  r.floorLevel = -floorBelow - pa - pb * (r.x0 + r.nx * r.cell / 2) - pc * (r.z0 + r.nz * r.cell / 2);
+  // A hole reads as the head plane, less the fitted plane at the grid's centre.
+  r.floorLevel = -floorBelow - planeAt(r.x0 + r.nx * r.cell / 2, r.z0 + r.nz * r.cell / 2);
   return r;
 }
 
