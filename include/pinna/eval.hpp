@@ -40,6 +40,12 @@ Scene evaluateFile(const std::string& path, const EvalOptions& opts, Diagnostics
 Scene evaluateSource(const std::string& path, const std::string& text, const EvalOptions& opts,
                      Diagnostics& diags);
 
+/// Where an export puts its part: the product of the transforms (`mirror`,
+/// `translate`, `rotate`, `scale`) that wrap the exported part, looking through
+/// `smooth`. Landmarks are carried by the first export's placement, so the
+/// left ear's landmarks are mirrored with it.
+Mat4 exportPlacement(const Scene& scene, const Export& e);
+
 /// Parses "name=value" into a Define; false if there is no '=' or no name.
 bool parseDefine(const std::string& arg, Define& out);
 

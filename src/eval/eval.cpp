@@ -1714,4 +1714,16 @@ Scene evaluateSource(const std::string& path, const std::string& text, const Eva
   return Evaluator(opts, diags).run(path, &text);
 }
 
+Mat4 exportPlacement(const Scene& scene, const Export& e) {
+  Mat4 m(1.0);
+  int i = e.solid;
+  while (i >= 0 && static_cast<size_t>(i) < scene.solids.size()) {
+    const Solid& s = scene.solids[static_cast<size_t>(i)];
+    if (s.kind == Solid::Kind::Transform) m = m * s.matrix;
+    else if (s.kind != Solid::Kind::Smooth) break;
+    i = s.inputs.empty() ? -1 : s.inputs.front();
+  }
+  return m;
+}
+
 }  // namespace pinna

@@ -3,6 +3,9 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+
+#include "pinna/export.hpp"
 
 #include "test_util.hpp"
 
@@ -79,6 +82,37 @@ TEST(Cli, MissingFileIsAScriptError) {
   RunResult r = runPinna("check /nonexistent/ear.ear");
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.out.find("cannot read '/nonexistent/ear.ear'"), std::string::npos) << r.out;
+}
+
+// A mirrored export (the left ear) carries its landmarks mirrored into the
+// written file, so a built file's landmarks lie on its own surface.
+TEST(Cli, LandmarksFollowTheExportsTransforms) {
+  namespace fs = std::filesystem;
+  fs::path dir = fs::path(PINNA_BUILD_DIR) / "test-out" / "landmarks";
+  fs::create_directories(dir);
+  {
+    std::ofstream f(dir / "rod.ear");
+    f << "path p {\n  start (0, -2, 0)\n  line (0, -2, 10)\n}\n"
+         "section s {\n  start (1, 0)\n  curve (1, 0.55), (0.55, 1), (0, 1)\n  curve (-0.55, 1), (-1, 0.55), (-1, 0)\n"
+         "  curve (-1, -0.55), (-0.55, -1), (0, -1)\n  curve (0.55, -1), (1, -0.55), (1, 0)\n}\n"
+         "part rod = sweep p {\n  key 0 s\n  key 1 s\n}\n"
+         "landmark tip = (1, -2, 10)\n"
+         "export smooth(translate(mirror(rod, (0, 1, 0)), (5, 0, 0)), level: 1)\n";
+  }
+  RunResult r = runPinna("build " + (dir / "rod.ear").string() + " -o " + (dir / "rod.glb").string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  Mesh mesh;
+  std::map<std::string, Vec3> landmarks;
+  std::string err;
+  ASSERT_TRUE(readGltf((dir / "rod.glb").string(), mesh, err, &landmarks)) << err;
+  ASSERT_EQ(landmarks.count("tip"), 1u);
+  // Mirrored through y = 0, then moved 5 mm forward: (1, -2, 10) -> (6, 2, 10).
+  EXPECT_NEAR(landmarks["tip"].x, 6, 1e-4);
+  EXPECT_NEAR(landmarks["tip"].y, 2, 1e-4);
+  EXPECT_NEAR(landmarks["tip"].z, 10, 1e-4);
+  double ymin = 1e9;
+  for (const Vec3& p : mesh.positions) ymin = std::min(ymin, p.y);
+  EXPECT_GT(ymin, 0.5);  // the rod itself went to y > 0 with its landmark
 }
 
 }  // namespace
