@@ -353,16 +353,21 @@ bool measurePinna(const Mesh& mesh, const std::map<std::string, Vec3>& landmarks
   } else {
     const Vec3 c = canal->second;
     std::vector<P2> section;  // (x, side * y): outward positive
+    std::vector<std::array<P2, 2>> pieces;  // the section's segments, one per face it crosses
     size_t at = 0;
     for (int32_t n : mesh.faceSizes) {
+      std::vector<P2> crossing;
       for (int32_t i = 0; i < n; ++i) {
         const Vec3& a = mesh.positions[static_cast<size_t>(mesh.faceVerts[at + static_cast<size_t>(i)])];
         const Vec3& b = mesh.positions[static_cast<size_t>(mesh.faceVerts[at + static_cast<size_t>((i + 1) % n)])];
         if ((a.z - c.z) * (b.z - c.z) > 0 || a.z == b.z) continue;
         double t = (c.z - a.z) / (b.z - a.z);
         Vec3 p = a + t * (b - a);
+        crossing.push_back({p.x, side * p.y});
         if (side * p.y > -kFloor) section.push_back({p.x, side * p.y});
       }
+      if (crossing.size() == 2 && std::max(crossing[0][1], crossing[1][1]) > -kFloor)
+        pieces.push_back({crossing[0], crossing[1]});
       at += static_cast<size_t>(n);
     }
     // The rim line: the hull edge on the outer side whose span in x holds the
@@ -387,10 +392,30 @@ bool measurePinna(const Mesh& mesh, const std::map<std::string, Vec3>& landmarks
       double dx = r1[0] - r0[0], dy = r1[1] - r0[1];
       // theta2: the rim line against the head plane; flare opens toward the back (-x).
       out.value[9] = std::atan2(r0[1] - r1[1], dx) * kDeg;
-      // d8: from the rim line to the deepest point of the section under it.
+      // d8: how deep the concha lies under the rim line. Straight in from
+      // each point of the line, the first surface met is the floor there (the
+      // pinna's own back and the head behind it are hidden by it); where
+      // nothing is met, the canal, the floor is kFloor into the head plane.
+      // d8 is the deepest floor.
       double len = std::sqrt(dx * dx + dy * dy), deepest = 0;
-      for (const P2& q : section)
-        if (q[0] >= r0[0] && q[0] <= r1[0]) deepest = std::max(deepest, -cross(r0, r1, q) / len);
+      const P2 in{dy / len, -dx / len};  // toward the head, square to the line
+      const int samples = 400;
+      for (int k = 1; k < samples; ++k) {
+        double u = static_cast<double>(k) / samples;
+        P2 o{r0[0] + u * dx, r0[1] + u * dy};
+        double hit = in[1] < 0 ? (o[1] + kFloor) / -in[1] : 0;
+        for (const auto& sg : pieces) {
+          // o + t in = a + w (b - a), 0 <= w <= 1, t > 0
+          P2 e{sg[1][0] - sg[0][0], sg[1][1] - sg[0][1]};
+          double den = in[0] * -e[1] - in[1] * -e[0];
+          if (std::abs(den) < 1e-12) continue;
+          P2 f{sg[0][0] - o[0], sg[0][1] - o[1]};
+          double t = (f[0] * -e[1] - f[1] * -e[0]) / den;
+          double w = (in[0] * f[1] - in[1] * f[0]) / den;
+          if (w >= 0 && w <= 1 && t > -1e-6 && t < hit) hit = std::max(t, 0.0);
+        }
+        deepest = std::max(deepest, hit);
+      }
       out.value[7] = deepest;
     }
   }

@@ -103,11 +103,38 @@ TEST(Measure, AnInclinedSlabGivesFlareAndDepth) {
   EXPECT_TRUE(m.right);
   ASSERT_TRUE(m.value[9] && m.value[7]);
   EXPECT_NEAR(*m.value[9], 25, 0.01);
-  EXPECT_NEAR(*m.value[7], 3, 0.01);  // the slab's inner face lies 3 mm under its outer face
+  EXPECT_NEAR(*m.value[7], 0, 0.01);  // a flat slab has no concha: its inner face is hidden behind its outer one
   // The head block, wider, is not the pinna: d5 is the slab's silhouette's
   // diameter (a rectangle's is its diagonal), not the block's.
   EXPECT_GT(*m.value[4], 45);
   EXPECT_LT(*m.value[4], 55);
+}
+
+// A section with a concha: two ridges standing 8 mm out of the head plane
+// (the helix behind, the tragus in front) and between them a floor whose
+// outer face is 3 mm out; the head's surface lies 0.3 mm into the plane.
+// d8 is the depth seen from the rim line: the floor (5 mm), or the head
+// through a gap in the floor (the canal entrance, 8.3 mm), never the head
+// hidden behind the floor.
+TEST(Measure, TheConchaDepthIsTakenToTheFloorSeenFromTheRim) {
+  auto rect = [](double x0, double x1) { return std::vector<Vec2>{{x0, -20}, {x1, -20}, {x1, 20}, {x0, 20}}; };
+  for (bool gap : {false, true}) {
+    Mesh m = prism(rect(-15, -12), -8, -1.5);
+    m.append(prism(rect(5, 8), -8, -1.5));
+    if (gap) {
+      m.append(prism(rect(-12, -4), -3, -1.5));
+      m.append(prism(rect(0, 5), -3, -1.5));
+    } else {
+      m.append(prism(rect(-12, 5), -3, -1.5));
+    }
+    m.append(prism({{-40, -45}, {30, -45}, {30, 45}, {-40, 45}}, 0.3, 20));
+    Measurement r;
+    std::string err;
+    ASSERT_TRUE(measurePinna(m, {{"canal_entrance", Vec3(-2, 0, 0)}}, r, err)) << err;
+    ASSERT_TRUE(r.value[7] && r.value[9]) << gap;
+    EXPECT_NEAR(*r.value[9], 0, 0.01) << gap;  // the rim line lies parallel to the head
+    EXPECT_NEAR(*r.value[7], gap ? 8.3 : 5.0, 0.01) << gap;
+  }
 }
 
 // A relief whose features sit where the answers are known: a plate 3 mm out
