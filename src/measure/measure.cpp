@@ -352,6 +352,10 @@ bool measurePinna(const Mesh& mesh, const std::map<std::string, Vec3>& landmarks
     out.why[7] = out.why[9] = noCanal;
   } else {
     const Vec3 c = canal->second;
+    // The section counts down to kFloor past the canal entrance (or the head
+    // plane, if the entrance lies outside it): deeper is the canal itself,
+    // and a view into the canal ends at the entrance's level.
+    const double entranceOut = std::min(0.0, side * c.y), floorOut = entranceOut - kFloor;
     std::vector<P2> section;  // (x, side * y): outward positive
     std::vector<std::array<P2, 2>> pieces;  // the section's segments, one per face it crosses
     size_t at = 0;
@@ -360,13 +364,15 @@ bool measurePinna(const Mesh& mesh, const std::map<std::string, Vec3>& landmarks
       for (int32_t i = 0; i < n; ++i) {
         const Vec3& a = mesh.positions[static_cast<size_t>(mesh.faceVerts[at + static_cast<size_t>(i)])];
         const Vec3& b = mesh.positions[static_cast<size_t>(mesh.faceVerts[at + static_cast<size_t>((i + 1) % n)])];
-        if ((a.z - c.z) * (b.z - c.z) > 0 || a.z == b.z) continue;
+        // A vertex on the plane counts as above it, so a face the plane
+        // crosses has exactly two crossing edges.
+        if ((a.z >= c.z) == (b.z >= c.z)) continue;
         double t = (c.z - a.z) / (b.z - a.z);
         Vec3 p = a + t * (b - a);
         crossing.push_back({p.x, side * p.y});
-        if (side * p.y > -kFloor) section.push_back({p.x, side * p.y});
+        if (side * p.y > floorOut) section.push_back({p.x, side * p.y});
       }
-      if (crossing.size() == 2 && std::max(crossing[0][1], crossing[1][1]) > -kFloor)
+      if (crossing.size() == 2 && std::max(crossing[0][1], crossing[1][1]) > floorOut)
         pieces.push_back({crossing[0], crossing[1]});
       at += static_cast<size_t>(n);
     }
@@ -395,15 +401,15 @@ bool measurePinna(const Mesh& mesh, const std::map<std::string, Vec3>& landmarks
       // d8: how deep the concha lies under the rim line. Straight in from
       // each point of the line, the first surface met is the floor there (the
       // pinna's own back and the head behind it are hidden by it); where
-      // nothing is met, the canal, the floor is kFloor into the head plane.
-      // d8 is the deepest floor.
+      // nothing is met before it, the canal, the floor is the canal
+      // entrance's level. d8 is the deepest floor.
       double len = std::sqrt(dx * dx + dy * dy), deepest = 0;
       const P2 in{dy / len, -dx / len};  // toward the head, square to the line
       const int samples = 400;
       for (int k = 1; k < samples; ++k) {
         double u = static_cast<double>(k) / samples;
         P2 o{r0[0] + u * dx, r0[1] + u * dy};
-        double hit = in[1] < 0 ? (o[1] + kFloor) / -in[1] : 0;
+        double hit = in[1] < 0 ? std::max(0.0, (o[1] - entranceOut) / -in[1]) : 0;
         for (const auto& sg : pieces) {
           // o + t in = a + w (b - a), 0 <= w <= 1, t > 0
           P2 e{sg[1][0] - sg[0][0], sg[1][1] - sg[0][1]};

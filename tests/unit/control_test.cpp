@@ -26,10 +26,10 @@ struct Target {
 };
 
 // Single measures from low to high in their CIPIC range, and mixes of them:
-// targets the default ear reaches. What it cannot reach (d3 and d8 do not
-// follow their params reliably; d2 below about 6.6 mm; d4 below about 13.5
-// mm and d7 with d6, where a final build's blend folds or the fit stalls) is
-// listed in the README, not hidden here.
+// targets the default ear reaches. What it cannot reach (d3 does not follow
+// its param reliably; d2 below about 6.6 mm; d4 below about 13.5 mm, d7 with
+// d6, and d8 below 7 mm, where a final build's blend folds, the fit stalls or
+// the feature's travel ends) is listed in the README, not hidden here.
 const std::vector<Target>& targets() {
   static const std::vector<Target> t = {
       {"tall_wide_tilted", {{"d5", 70}, {"d6", 33}, {"theta1", 30}}},
@@ -54,6 +54,10 @@ const std::vector<Target>& targets() {
       {"large_pose", {{"d5", 67}, {"d6", 31}, {"theta1", 20}, {"theta2", 30}}},
       {"small_ear_tall_cavum", {{"d5", 61}, {"d1", 20}}},
       {"tall_cavum_and_fossa", {{"d1", 20}, {"d4", 16}}},
+      {"shallow_concha", {{"d8", 7.8}}},
+      {"deep_concha", {{"d8", 12}}},
+      {"tall_ear_deep_concha", {{"d5", 70}, {"d8", 12}}},
+      {"flared_deep_concha", {{"theta2", 34}, {"d8", 11}}},
   };
   return t;
 }
@@ -96,7 +100,7 @@ INSTANTIATE_TEST_SUITE_P(Targets, Control, ::testing::ValuesIn(targets()),
 
 TEST(Control, AtLeastTwentyTargetsCoverEveryControlledMeasure) {
   EXPECT_GE(targets().size(), 20u);
-  for (const char* m : {"d1", "d2", "d4", "d5", "d6", "d7", "theta1", "theta2"}) {
+  for (const char* m : {"d1", "d2", "d4", "d5", "d6", "d7", "d8", "theta1", "theta2"}) {
     bool seen = false;
     for (const Target& t : targets())
       for (const auto& a : t.asks) seen = seen || std::string(a.first) == m;

@@ -113,9 +113,9 @@ TEST(Measure, AnInclinedSlabGivesFlareAndDepth) {
 // A section with a concha: two ridges standing 8 mm out of the head plane
 // (the helix behind, the tragus in front) and between them a floor whose
 // outer face is 3 mm out; the head's surface lies 0.3 mm into the plane.
-// d8 is the depth seen from the rim line: the floor (5 mm), or the head
-// through a gap in the floor (the canal entrance, 8.3 mm), never the head
-// hidden behind the floor.
+// d8 is the depth seen from the rim line: the floor (5 mm), or through a gap
+// in the floor (the canal) the level of the canal entrance (8 mm), never the
+// head hidden behind the floor.
 TEST(Measure, TheConchaDepthIsTakenToTheFloorSeenFromTheRim) {
   auto rect = [](double x0, double x1) { return std::vector<Vec2>{{x0, -20}, {x1, -20}, {x1, 20}, {x0, 20}}; };
   for (bool gap : {false, true}) {
@@ -133,7 +133,7 @@ TEST(Measure, TheConchaDepthIsTakenToTheFloorSeenFromTheRim) {
     ASSERT_TRUE(measurePinna(m, {{"canal_entrance", Vec3(-2, 0, 0)}}, r, err)) << err;
     ASSERT_TRUE(r.value[7] && r.value[9]) << gap;
     EXPECT_NEAR(*r.value[9], 0, 0.01) << gap;  // the rim line lies parallel to the head
-    EXPECT_NEAR(*r.value[7], gap ? 8.3 : 5.0, 0.01) << gap;
+    EXPECT_NEAR(*r.value[7], gap ? 8.0 : 5.0, 0.01) << gap;
   }
 }
 
