@@ -148,7 +148,20 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
     quality = Quality::Final;
     Measurement fm;
     Diagnostics attempt;
-    if (build(fm, attempt)) {
+    bool finalBuilt = build(fm, attempt);
+    // A blend can fold at final quality where the preview had none to fold:
+    // walk the params back toward the asked values (where the fit started)
+    // until a final build succeeds, so the fit never hands out params that
+    // do not build.
+    Eigen::VectorXd start(n);
+    for (Eigen::Index k = 0; k < n; ++k) start[k] = targets.at(fit[static_cast<size_t>(k)]);
+    for (int back = 0; back < 3 && !finalBuilt; ++back) {
+      x = back < 2 ? Eigen::VectorXd(start + (x - start) * 0.5) : start;
+      for (Eigen::Index k = 0; k < n; ++k) param[fit[static_cast<size_t>(k)]] = x[k];
+      Diagnostics again;
+      finalBuilt = build(fm, again);
+    }
+    if (finalBuilt) {
       m = fm;
       r = residual(fm);
       out.converged = close(r);
