@@ -7,6 +7,7 @@
 #pragma once
 
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -42,9 +43,13 @@ Scene evaluateSource(const std::string& path, const std::string& text, const Eva
 
 /// Where an export puts its part: the product of the transforms (`mirror`,
 /// `translate`, `rotate`, `scale`) that wrap the exported part, looking through
-/// `smooth`. Landmarks are carried by the first export's placement, so the
-/// left ear's landmarks are mirrored with it.
+/// `smooth`.
 Mat4 exportPlacement(const Scene& scene, const Export& e);
+
+/// The scene's point landmarks by name, where the first export puts its part
+/// (so the left ear's landmarks are mirrored with it): what a built file
+/// carries and what `pinna measure` reads.
+std::map<std::string, Vec3> placedLandmarks(const Scene& scene);
 
 /// Parses "name=value" into a Define; false if there is no '=' or no name.
 bool parseDefine(const std::string& arg, Define& out);

@@ -123,12 +123,7 @@ bool buildFile(const Args& a, const pinna::EvalOptions& opts, const pinna::Build
   tEval = msSince(t0);
   if (diags.hasErrors()) return false;
   if (exportAt && !scene.exports.empty()) *exportAt = scene.exports.front().range;
-  if (landmarks) {
-    // The landmarks go where the first export puts its part (mirrored for a left ear).
-    pinna::Mat4 place = scene.exports.empty() ? pinna::Mat4(1.0) : pinna::exportPlacement(scene, scene.exports.front());
-    for (const pinna::Landmark& l : scene.landmarks)
-      if (l.kind == pinna::Landmark::Kind::Point) (*landmarks)[l.name] = pinna::Vec3(place * glm::dvec4(l.point, 1.0));
-  }
+  if (landmarks) *landmarks = pinna::placedLandmarks(scene);
   nodes = pinna::buildScene(scene, bo, diags, &t);
   if (diags.hasErrors()) return false;
   if (nodes.empty()) {

@@ -1726,4 +1726,12 @@ Mat4 exportPlacement(const Scene& scene, const Export& e) {
   return m;
 }
 
+std::map<std::string, Vec3> placedLandmarks(const Scene& scene) {
+  Mat4 place = scene.exports.empty() ? Mat4(1.0) : exportPlacement(scene, scene.exports.front());
+  std::map<std::string, Vec3> out;
+  for (const Landmark& l : scene.landmarks)
+    if (l.kind == Landmark::Kind::Point) out[l.name] = Vec3(place * glm::dvec4(l.point, 1.0));
+  return out;
+}
+
 }  // namespace pinna

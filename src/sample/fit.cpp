@@ -47,9 +47,7 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
     if (sink.hasErrors() || nodes.empty()) return false;
     Mesh all;
     for (const ExportNode& n : nodes) all.append(n.mesh);
-    std::map<std::string, Vec3> marks;
-    for (const Landmark& l : scene.landmarks)
-      if (l.kind == Landmark::Kind::Point) marks[l.name] = l.point;
+    std::map<std::string, Vec3> marks = placedLandmarks(scene);
     std::string err;
     if (!measurePinna(all, marks, m, err)) {
       sink.error({}, "cannot measure the ear to fit it: " + err);

@@ -61,8 +61,7 @@ void buildEar(const SampleOptions& opts, const std::vector<bool>& declared, Samp
     }
     if (!diags.hasErrors() && model.nodes.empty()) diags.error({}, "the script makes no part to write");
     if (!diags.hasErrors()) {
-      for (const Landmark& l : scene.landmarks)
-        if (l.kind == Landmark::Kind::Point) model.landmarks[l.name] = l.point;
+      model.landmarks = placedLandmarks(scene);
       Mesh all;
       for (const ExportNode& n : model.nodes) all.append(n.mesh);
       std::string why;
