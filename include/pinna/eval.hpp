@@ -41,14 +41,10 @@ Scene evaluateFile(const std::string& path, const EvalOptions& opts, Diagnostics
 Scene evaluateSource(const std::string& path, const std::string& text, const EvalOptions& opts,
                      Diagnostics& diags);
 
-/// Where an export puts its part: the product of the transforms (`mirror`,
-/// `translate`, `rotate`, `scale`) that wrap the exported part, looking through
-/// `smooth`.
-Mat4 exportPlacement(const Scene& scene, const Export& e);
-
-/// The scene's point landmarks by name, where the first export puts its part
-/// (so the left ear's landmarks are mirrored with it): what a built file
-/// carries and what `pinna measure` reads.
+/// The scene's point landmarks by name, where the first export puts its part:
+/// through the `mirror`, `translate`, `rotate` and `scale` (and `smooth`) that
+/// wrap it, so the left ear's landmarks are mirrored with it. What a built
+/// file carries and what `pinna measure` reads.
 std::map<std::string, Vec3> placedLandmarks(const Scene& scene);
 
 /// Parses "name=value" into a Define; false if there is no '=' or no name.

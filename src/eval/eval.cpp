@@ -1714,6 +1714,9 @@ Scene evaluateSource(const std::string& path, const std::string& text, const Eva
   return Evaluator(opts, diags).run(path, &text);
 }
 
+namespace {
+
+// The product of the transforms that wrap an export's part.
 Mat4 exportPlacement(const Scene& scene, const Export& e) {
   Mat4 m(1.0);
   int i = e.solid;
@@ -1725,6 +1728,8 @@ Mat4 exportPlacement(const Scene& scene, const Export& e) {
   }
   return m;
 }
+
+}  // namespace
 
 std::map<std::string, Vec3> placedLandmarks(const Scene& scene) {
   Mat4 place = scene.exports.empty() ? Mat4(1.0) : exportPlacement(scene, scene.exports.front());

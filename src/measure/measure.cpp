@@ -356,8 +356,12 @@ bool measurePinna(const Mesh& mesh, const std::map<std::string, Vec3>& landmarks
     // plane, if the entrance lies outside it): deeper is the canal itself,
     // and a view into the canal ends at the entrance's level.
     const double entranceOut = std::min(0.0, side * c.y), floorOut = entranceOut - kFloor;
-    std::vector<P2> section;  // (x, side * y): outward positive
-    std::vector<std::array<P2, 2>> pieces;  // the section's segments, one per face it crosses
+    // The section in (x, side * y), outward positive: its segments, one per
+    // face it crosses, and the points of the pinna only (more than kOutside
+    // out: the head's own surface would otherwise carry the rim line past
+    // the tragus).
+    std::vector<std::array<P2, 2>> pieces;
+    std::vector<P2> rims;
     size_t at = 0;
     for (int32_t n : mesh.faceSizes) {
       std::vector<P2> crossing;
@@ -370,18 +374,14 @@ bool measurePinna(const Mesh& mesh, const std::map<std::string, Vec3>& landmarks
         double t = (c.z - a.z) / (b.z - a.z);
         Vec3 p = a + t * (b - a);
         crossing.push_back({p.x, side * p.y});
-        if (side * p.y > floorOut) section.push_back({p.x, side * p.y});
+        if (side * p.y > kOutside) rims.push_back({p.x, side * p.y});
       }
       if (crossing.size() == 2 && std::max(crossing[0][1], crossing[1][1]) > floorOut)
         pieces.push_back({crossing[0], crossing[1]});
       at += static_cast<size_t>(n);
     }
-    // The rim line: the hull edge on the outer side whose span in x holds the
-    // canal, over the pinna only (the head's own surface, within kOutside of
-    // its plane, would otherwise carry the line past the tragus).
-    std::vector<P2> rims;
-    for (const P2& q : section)
-      if (q[1] > kOutside) rims.push_back(q);
+    // The rim line: the edge of the pinna's hull on the outer side whose
+    // span in x holds the canal.
     std::vector<P2> sh = hull(rims);
     bool found = false;
     P2 r0{}, r1{};
