@@ -57,7 +57,7 @@ struct Ear {
           for (const PartMesh& p : parts)
             if (p.solid == in) pinnaInputs.push_back(&p.mesh);
     JoinResult jr;
-    joinSolids(false, pinnaInputs, united, seam, jr);
+    joinSolids(false, pinnaInputs, united, seam, jr, std::vector<bool>(pinnaInputs.size(), true));
     BuildOptions bo;
     bo.quality = Quality::Preview;
     preview = buildScene(scene, bo, d)[0].mesh;
@@ -98,7 +98,8 @@ void BM_Union(benchmark::State& st) {
     Mesh out;
     std::vector<SeamSegment> seam;
     JoinResult jr;
-    joinSolids(false, ear().pinnaInputs, out, seam, jr);
+    // Checked sweeps, as a build passes them (the check is its own stage).
+    joinSolids(false, ear().pinnaInputs, out, seam, jr, std::vector<bool>(ear().pinnaInputs.size(), true));
     benchmark::DoNotOptimize(out);
   }
   st.counters["inputs"] = static_cast<double>(ear().pinnaInputs.size());

@@ -40,13 +40,17 @@ using SeamSegment = std::array<Vec3, 2>;
 /// appended to `seam`. `touched[i]` (i >= 1) tells whether input i met the
 /// solid before it, `separate[i]` whether it added a separate piece. False
 /// (with `error` and `failed`, the input being joined) when CGAL fails.
+/// `checked[i]` says input i is known to be free of self-intersection (a
+/// checked sweep); CGAL looks for crossings, where the solids meet, only in
+/// the others (such as a join's rounded output), and a crossing it finds is
+/// an error.
 struct JoinResult {
   std::vector<bool> touched, separate;
   size_t failed = 0;
   std::string error;
 };
 bool joinSolids(bool difference, const std::vector<const Mesh*>& inputs, Mesh& out, std::vector<SeamSegment>& seam,
-                JoinResult& result);
+                JoinResult& result, const std::vector<bool>& checked = {});
 
 /// Two-input shorthands of joinSolids.
 bool unionSolids(const Mesh& a, const Mesh& b, Mesh& out, std::vector<SeamSegment>& seam, std::string& error);

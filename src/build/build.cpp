@@ -209,7 +209,8 @@ class Builder {
     std::vector<char> ok(inputs.size(), 1);
     parallelFor(inputs.size(), threads_, [&](size_t i) {
       // A join's own output came from checked inputs through exact arithmetic;
-      // CGAL throws if a crossing its rounding left matters to the next join.
+      // CGAL throws if a crossing its rounding left matters to the next join
+      // (joinSolids asks it to look for one only in such inputs).
       if (inputs[i].joined) return;
       ok[i] = stage(scene_.solids[static_cast<size_t>(join.inputs[i])], "check", ms[i], said[i], [&] {
         problems[i] = checkSolid(inputs[i].mesh);
@@ -244,13 +245,14 @@ class Builder {
     // Fold the inputs into one solid; every input must touch what is joined so far.
     bool cut = s.kind == Solid::Kind::Difference;
     std::vector<const Mesh*> meshes;
-    for (const Built& b : inputs) meshes.push_back(&b.mesh);
+    std::vector<bool> checked;  // by checkInputs: all but joins' own outputs
+    for (const Built& b : inputs) meshes.push_back(&b.mesh), checked.push_back(!b.joined);
     Built acc;
     std::vector<SeamSegment> ownSeam;
     JoinResult jr;
     bool threw = true;
     bool ok = stage(s, cut ? "difference" : "union", t_.unite, [&] {
-      bool joined = joinSolids(cut, meshes, acc.mesh, ownSeam, jr);
+      bool joined = joinSolids(cut, meshes, acc.mesh, ownSeam, jr, checked);
       threw = false;
       return joined;
     });

@@ -137,7 +137,7 @@ struct PartVisitor : CGAL::Polygon_mesh_processing::Corefinement::Default_visito
 // steps: a chain of unions rounded to doubles after every step left crossing
 // slivers at triple junctions.
 bool joinSolids(bool difference, const std::vector<const Mesh*>& inputs, Mesh& out, std::vector<SeamSegment>& seam,
-                JoinResult& result) {
+                JoinResult& result, const std::vector<bool>& checked) {
   namespace PMP = CGAL::Polygon_mesh_processing;
   namespace params = CGAL::parameters;
   using SM = kernel::ExactSurfaceMesh;
@@ -175,15 +175,20 @@ bool joinSolids(bool difference, const std::vector<const Mesh*>& inputs, Mesh& o
     vis.st->maps[&next] = pn;
     vis.st->maps[&mo] = mo.add_property_map<Face, int32_t>("f:part", 0).first;
     auto seamMap = mo.add_property_map<SM::Edge_index, bool>("e:seam", false).first;
+    // CGAL's look for crossings near the intersection costs as much as the
+    // corefinement itself: ask for it only in a mesh that holds an input not
+    // known to be clean. The fold of clean inputs stays clean: it is exact.
+    auto known = [&](size_t k) { return k < checked.size() && checked[k]; };
+    const bool checkAcc = !known(0), checkNext = !known(i);
     bool ok = false;
     try {
       ok = difference ? PMP::corefine_and_compute_difference(acc, next, mo,
-                                                             params::visitor(vis).throw_on_self_intersection(true),
-                                                             params::throw_on_self_intersection(true),
+                                                             params::visitor(vis).throw_on_self_intersection(checkAcc),
+                                                             params::throw_on_self_intersection(checkNext),
                                                              params::edge_is_constrained_map(seamMap))
                       : PMP::corefine_and_compute_union(acc, next, mo,
-                                                        params::visitor(vis).throw_on_self_intersection(true),
-                                                        params::throw_on_self_intersection(true),
+                                                        params::visitor(vis).throw_on_self_intersection(checkAcc),
+                                                        params::throw_on_self_intersection(checkNext),
                                                         params::edge_is_constrained_map(seamMap));
     } catch (const PMP::Corefinement::Self_intersection_exception&) {
       result.error = "a solid intersects itself where the two meet";

@@ -58,6 +58,55 @@ TEST(Join, UnionOfCrossingCylindersHasTheSteinmetzVolume) {
   EXPECT_EQ(out[0].mesh.partNames, (std::vector<std::string>{"a", "b"}));
 }
 
+// An axis-aligned box from `lo` to `hi`, its quads facing out.
+Mesh box(Vec3 lo, Vec3 hi) {
+  Mesh m;
+  for (int i = 0; i < 8; ++i) m.positions.emplace_back(i & 1 ? hi.x : lo.x, i & 2 ? hi.y : lo.y, i & 4 ? hi.z : lo.z);
+  const int32_t quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (const auto& q : quads) {
+    m.faceSizes.push_back(4);
+    m.faceVerts.insert(m.faceVerts.end(), q, q + 4);
+  }
+  m.facePart.assign(6, 0);
+  m.partNames = {"box"};
+  return m;
+}
+
+TEST(Join, AnInputThatCrossesItselfWhereTheSolidsMeetIsRefused) {
+  // Two overlapping boxes in one mesh cross each other (the first's top the
+  // second's side along x = 1, z = 2); a rod along that line meets both
+  // faces there. Whether or not the input is marked checked, the join
+  // refuses it — with CGAL's self-intersection error where it looks (an
+  // unchecked input), else with an exception from its retriangulation,
+  // which the build turns into a diagnostic — and never joins it. (Which of
+  // the two reports it is CGAL's business; the build checks every sweep
+  // before joining, so a checked input is a clean one.)
+  Mesh twoBoxes = box(Vec3(0), Vec3(2));
+  twoBoxes.append(box(Vec3(1), Vec3(3)));
+  ASSERT_EQ(checkSolid(twoBoxes), SolidProblem::SelfIntersecting);
+  Mesh rod = box(Vec3(0.9, -1, 1.9), Vec3(1.1, 4, 2.1));
+  for (const std::vector<bool>& checked : {std::vector<bool>{true, false}, std::vector<bool>{}, std::vector<bool>{true, true}}) {
+    Mesh out;
+    std::vector<SeamSegment> seam;
+    JoinResult jr;
+    bool joined = true;
+    try {
+      joined = joinSolids(false, {&rod, &twoBoxes}, out, seam, jr, checked);
+      EXPECT_EQ(jr.error, "a solid intersects itself where the two meet");
+    } catch (const std::exception&) {
+      joined = false;
+    }
+    EXPECT_FALSE(joined);
+  }
+  // The rod alone, checked or not, unites with a clean box.
+  Mesh one = box(Vec3(0), Vec3(2)), out;
+  std::vector<SeamSegment> seam;
+  JoinResult jr;
+  EXPECT_TRUE(joinSolids(false, {&rod, &one}, out, seam, jr, {true, true})) << jr.error;
+  EXPECT_TRUE(meshStats(out).closed());
+  EXPECT_NEAR(meshStats(out).volume, 8 + 0.2 * 5 * 0.2 - 0.2 * 2 * 0.1, 1e-6);
+}
+
 TEST(Join, DifferenceCutsAwayTheSecondSolid) {
   // A rod of radius 4 cut by a thicker cross bar of radius 5: the rod falls in
   // two. The part removed is the rod within the bar, integrated numerically.
