@@ -38,9 +38,15 @@ bool toSurfaceMesh(const Mesh& m, SM& sm) {
 /// Copies `sm` (triangles) into `out`, keeping "f:part" when present.
 /// The double nearest a coordinate. For lazy exact numbers the exact value is
 /// computed first: their plain approximation depends on what was evaluated
-/// before, which would make the output differ from run to run.
+/// before, which would make the output differ from run to run. A coordinate
+/// whose interval is one double (every input point, most of the rest) is
+/// that double exactly, so only the others pay for exact evaluation.
 inline double toDouble(double x) { return x; }
-inline double toDouble(const EK::FT& x) { return CGAL::to_double(CGAL::exact(x)); }
+inline double toDouble(const EK::FT& x) {
+  const std::pair<double, double> i = CGAL::to_interval(x);
+  if (i.first == i.second) return i.first;
+  return CGAL::to_double(CGAL::exact(x));
+}
 
 template <typename SM>
 void fromSurfaceMesh(const SM& sm, Mesh& out) {
