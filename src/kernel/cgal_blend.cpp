@@ -112,23 +112,35 @@ BlendStatus blendSeam(Mesh& mesh, const std::vector<SeamSegment>& seam, const Bl
   for (const SeamSegment& s : seam) segs.emplace_back(K::Point_3(s[0].x, s[0].y, s[0].z), K::Point_3(s[1].x, s[1].y, s[1].z));
   Tree tree(segs.begin(), segs.end());
   tree.accelerate_distance_queries();
-  const double r2 = opts.radius * opts.radius;
-  auto near = [&](Vertex v) { return tree.squared_distance(sm.point(v)) <= r2; };
+  const double r = opts.radius, r2 = r * r;
+  // Whether a vertex is within the radius of the seam: most of the surface
+  // is outside the seam's box grown by the radius, which is a cheaper test
+  // than the distance to the seam.
+  const CGAL::Bbox_3 seamBox = tree.bbox();
+  auto near = [&](Vertex v) {
+    const K::Point_3& p = sm.point(v);
+    if (p.x() < seamBox.xmin() - r || p.x() > seamBox.xmax() + r || p.y() < seamBox.ymin() - r ||
+        p.y() > seamBox.ymax() + r || p.z() < seamBox.zmin() - r || p.z() > seamBox.zmax() + r)
+      return false;
+    return tree.squared_distance(p) <= r2;
+  };
 
-  // The band: every face with a vertex within the radius of the seam.
-  auto bandFaces = [&]() {
-    std::vector<Face> band;
+  // The band: every face with a vertex within the radius of the seam (each
+  // vertex is asked once, though several faces share it).
+  std::vector<Face> band;
+  {
+    std::vector<signed char> isNear(sm.number_of_vertices() + sm.number_of_removed_vertices(), -1);
     for (Face f : sm.faces()) {
       for (Vertex v : CGAL::vertices_around_face(sm.halfedge(f), sm)) {
-        if (near(v)) {
+        signed char& n = isNear[v.idx()];
+        if (n < 0) n = near(v) ? 1 : 0;
+        if (n) {
           band.push_back(f);
           break;
         }
       }
     }
-    return band;
-  };
-  std::vector<Face> band = bandFaces();
+  }
   if (band.size() * 10 > sm.number_of_faces() * 9) {
     error = "the band within the radius covers " + std::to_string(100 * band.size() / sm.number_of_faces()) +
             "% of the surface";
