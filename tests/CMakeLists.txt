@@ -23,3 +23,17 @@ target_compile_definitions(pinna_tests PRIVATE
   PINNA_BUILD_DIR="${PROJECT_BINARY_DIR}")
 add_dependencies(pinna_tests pinna)
 gtest_discover_tests(pinna_tests DISCOVERY_TIMEOUT 60)
+
+# The CIPIC subject table: 70 fitted ten-measure builds, about a minute each,
+# under the label "cipic" so the suite above runs without it (scripts/test
+# leaves it out; `ctest -L cipic` runs it). Its data check runs with the rest.
+add_executable(pinna_cipic_tests unit/cipic_test.cpp)
+target_link_libraries(pinna_cipic_tests PRIVATE pinna_sample GTest::gtest_main pinna_warnings)
+target_compile_definitions(pinna_cipic_tests PRIVATE
+  PINNA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  PINNA_EXE="$<TARGET_FILE:pinna>"
+  PINNA_BUILD_DIR="${PROJECT_BINARY_DIR}")
+add_dependencies(pinna_cipic_tests pinna)
+gtest_discover_tests(pinna_cipic_tests TEST_FILTER "CipicTable.*" DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(pinna_cipic_tests TEST_FILTER "Table/CipicSubject.*" DISCOVERY_TIMEOUT 60
+  PROPERTIES LABELS cipic TIMEOUT 1200)
