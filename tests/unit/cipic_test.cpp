@@ -5,7 +5,8 @@
 // measured on its own: lengths within 3%, angles within 2 degrees. A
 // fitted ten-measure build takes about a minute, so this suite carries the
 // ctest label "cipic" and runs on its own (`ctest -L cipic`, see README).
-#include <cmath>
+#include <array>
+#include <cstdlib>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
