@@ -5,6 +5,7 @@
 #pragma once
 
 #include <array>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -43,14 +44,20 @@ using SeamSegment = std::array<Vec3, 2>;
 /// `checked[i]` says input i is known to be free of self-intersection (a
 /// checked sweep); CGAL looks for crossings, where the solids meet, only in
 /// the others (such as a join's rounded output), and a crossing it finds is
-/// an error.
+/// an error. `exact[i]`, when given and not null, is input i as an earlier
+/// join left it before rounding (`JoinResult::exact`): the join then starts
+/// from that, so a chain of joins is rounded only once, at its end. A
+/// rounding can make a surface cross itself where the next join meets it.
+struct ExactSolid;  // opaque: CGAL's types stay in src/kernel/
 struct JoinResult {
   std::vector<bool> touched, separate;
   size_t failed = 0;
   std::string error;
+  std::shared_ptr<const ExactSolid> exact;  // the result before rounding
 };
 bool joinSolids(bool difference, const std::vector<const Mesh*>& inputs, Mesh& out, std::vector<SeamSegment>& seam,
-                JoinResult& result, const std::vector<bool>& checked = {});
+                JoinResult& result, const std::vector<bool>& checked = {},
+                const std::vector<const ExactSolid*>& exact = {});
 
 /// Two-input shorthands of joinSolids.
 bool unionSolids(const Mesh& a, const Mesh& b, Mesh& out, std::vector<SeamSegment>& seam, std::string& error);

@@ -5,6 +5,7 @@
 #include <exception>
 #include <functional>
 #include <map>
+#include <memory>
 #include <new>
 
 #include "pinna/fault.hpp"
@@ -30,6 +31,10 @@ struct Built {
   Mesh mesh;
   bool crimped = false;
   bool joined = false;            // made by a join (not a user-made sweep)
+  // The join's result before rounding, while `mesh` is still that result
+  // rounded (no blend, smoothing or transform since): a later join starts
+  // from it, so a chain of joins is rounded once.
+  std::shared_ptr<const ExactSolid> exact;
 };
 
 class Builder {
@@ -167,6 +172,7 @@ class Builder {
       case Solid::Kind::Transform: {
         if (!build(s.inputs[0], out)) return false;
         out.mesh = transformed(out.mesh, s.matrix);
+        out.exact.reset();
         return true;
       }
       case Solid::Kind::Union:
@@ -194,6 +200,7 @@ class Builder {
         });
         if (!ok) return false;
         out.mesh = std::move(smoothed);
+        out.exact.reset();
         return true;
       }
     }
@@ -246,13 +253,18 @@ class Builder {
     bool cut = s.kind == Solid::Kind::Difference;
     std::vector<const Mesh*> meshes;
     std::vector<bool> checked;  // by checkInputs: all but joins' own outputs
-    for (const Built& b : inputs) meshes.push_back(&b.mesh), checked.push_back(!b.joined);
+    std::vector<const ExactSolid*> exact;
+    for (const Built& b : inputs) {
+      meshes.push_back(&b.mesh);
+      checked.push_back(!b.joined);
+      exact.push_back(b.exact.get());
+    }
     Built acc;
     std::vector<SeamSegment> ownSeam;
     JoinResult jr;
     bool threw = true;
     bool ok = stage(s, cut ? "difference" : "union", t_.unite, [&] {
-      bool joined = joinSolids(cut, meshes, acc.mesh, ownSeam, jr, checked);
+      bool joined = joinSolids(cut, meshes, acc.mesh, ownSeam, jr, checked, exact);
       threw = false;
       return joined;
     });
@@ -278,6 +290,7 @@ class Builder {
       }
     }
     acc.joined = true;
+    acc.exact = std::move(jr.exact);
     // Creases: the inputs' (by position: those the join left whole still
     // match an edge) and, when asked for, this join's own seam.
     std::vector<Crease> creases;
@@ -290,6 +303,7 @@ class Builder {
       bo.radius = s.radius;
       std::string err;
       BlendStatus st = BlendStatus::Ok;
+      acc.exact.reset();  // the blend moves the surface
       if (!stage(s, "blend", t_.blend, [&] {
             st = blendSeam(acc.mesh, ownSeam, bo, err);
             return true;

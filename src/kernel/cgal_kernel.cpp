@@ -133,11 +133,15 @@ struct PartVisitor : CGAL::Polygon_mesh_processing::Corefinement::Default_visito
 
 }  // namespace
 
+struct ExactSolid {
+  kernel::ExactSurfaceMesh sm;
+};
+
 // Booleans run with exact constructions, folded without rounding between
 // steps: a chain of unions rounded to doubles after every step left crossing
 // slivers at triple junctions.
 bool joinSolids(bool difference, const std::vector<const Mesh*>& inputs, Mesh& out, std::vector<SeamSegment>& seam,
-                JoinResult& result, const std::vector<bool>& checked) {
+                JoinResult& result, const std::vector<bool>& checked, const std::vector<const ExactSolid*>& exact) {
   namespace PMP = CGAL::Polygon_mesh_processing;
   namespace params = CGAL::parameters;
   using SM = kernel::ExactSurfaceMesh;
@@ -148,8 +152,16 @@ bool joinSolids(bool difference, const std::vector<const Mesh*>& inputs, Mesh& o
   result.touched.assign(inputs.size(), true);
   result.separate.assign(inputs.size(), false);
   if (inputs.empty()) return false;
+  auto exactOf = [&](size_t k) { return k < exact.size() ? exact[k] : nullptr; };
+  auto load = [&](size_t k, SM& sm) {
+    if (const ExactSolid* e = exactOf(k)) {
+      sm = e->sm;
+      return true;
+    }
+    return kernel::toSurfaceMesh(*inputs[k], sm);
+  };
   SM acc;
-  if (!kernel::toSurfaceMesh(*inputs[0], acc)) {
+  if (!load(0, acc)) {
     result.error = "it is not a valid polygon mesh";
     return false;
   }
@@ -164,7 +176,7 @@ bool joinSolids(bool difference, const std::vector<const Mesh*>& inputs, Mesh& o
   for (size_t i = 1; i < inputs.size(); ++i) {
     result.failed = i;
     SM next, mo;
-    if (!kernel::toSurfaceMesh(*inputs[i], next)) {
+    if (!load(i, next)) {
       result.error = "it is not a valid polygon mesh";
       return false;
     }
@@ -178,7 +190,7 @@ bool joinSolids(bool difference, const std::vector<const Mesh*>& inputs, Mesh& o
     // CGAL's look for crossings near the intersection costs as much as the
     // corefinement itself: ask for it only in a mesh that holds an input not
     // known to be clean. The fold of clean inputs stays clean: it is exact.
-    auto known = [&](size_t k) { return k < checked.size() && checked[k]; };
+    auto known = [&](size_t k) { return (k < checked.size() && checked[k]) || exactOf(k); };
     const bool checkAcc = !known(0), checkNext = !known(i);
     bool ok = false;
     try {
@@ -217,6 +229,7 @@ bool joinSolids(bool difference, const std::vector<const Mesh*>& inputs, Mesh& o
   }
   kernel::fromSurfaceMesh(acc, out);
   out.partNames = names;
+  result.exact = std::make_shared<const ExactSolid>(ExactSolid{std::move(acc)});
   // CGAL's corefinement visits candidate triangle pairs in an order that can
   // depend on where its boxes were allocated; the canonical order makes the
   // output the same whatever that order was.

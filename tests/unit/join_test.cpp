@@ -107,6 +107,53 @@ TEST(Join, AnInputThatCrossesItselfWhereTheSolidsMeetIsRefused) {
   EXPECT_NEAR(meshStats(out).volume, 8 + 0.2 * 5 * 0.2 - 0.2 * 2 * 0.1, 1e-6);
 }
 
+TEST(Join, AChainOfJoinsGivenTheExactResultIsRoundedOnlyAtItsEnd) {
+  // Three boxes, two of them turned so their crossings are not doubles. The
+  // union of all three in one join folds exactly and rounds once; the same
+  // union as a chain, the second join given the first's exact result, must
+  // be the same mesh to the bit.
+  Mat4 turn = glm::rotate(Mat4(1.0), 0.7, Vec3(0.3, 1, 0.2));
+  Mat4 tilt = glm::rotate(Mat4(1.0), -1.1, Vec3(1, 0.4, -0.5));
+  Mesh a = box(Vec3(0), Vec3(2)), b = transformed(box(Vec3(0.5), Vec3(2.5)), turn),
+       c = transformed(box(Vec3(-0.5, 1, 0.2), Vec3(1.5, 3, 2.4)), tilt);
+  Mesh once, first, chained;
+  std::vector<SeamSegment> seam;
+  JoinResult all, r1, r2;
+  ASSERT_TRUE(joinSolids(false, {&a, &b, &c}, once, seam, all, {true, true, true})) << all.error;
+  ASSERT_TRUE(joinSolids(false, {&a, &b}, first, seam, r1, {true, true})) << r1.error;
+  ASSERT_TRUE(r1.exact);
+  ASSERT_TRUE(joinSolids(false, {&first, &c}, chained, seam, r2, {false, true}, {r1.exact.get(), nullptr})) << r2.error;
+  ASSERT_EQ(chained.positions.size(), once.positions.size());
+  for (size_t i = 0; i < once.positions.size(); ++i) ASSERT_EQ(chained.positions[i], once.positions[i]) << i;
+  EXPECT_EQ(chained.faceVerts, once.faceVerts);
+  EXPECT_EQ(chained.facePart, once.facePart);
+  EXPECT_TRUE(meshStats(chained).closed());
+}
+
+TEST(Build, AnEarWhoseRoundedJoinWouldCrossItselfBuilds) {
+  // CIPIC subject 20's right ear, its measures set as plain params. With
+  // each join's output rounded before the next join, the pinna's rounded
+  // union crossed itself where the concha is cut from it, and the build
+  // failed ("a solid intersects itself where the two meet").
+  Diagnostics d;
+  EvalOptions opts;
+  opts.defines = {{"d1", "22.677mm"}, {"d2", "6.224mm"},  {"d3", "13.358mm"},     {"d4", "21.989mm"},
+                  {"d5", "73.586mm"}, {"d6", "29.751mm"}, {"d7", "4.181mm"},      {"d8", "11.46mm"},
+                  {"theta1", "8.892878deg"}, {"theta2", "35.245499deg"}};
+  Scene s = evaluateFile(std::string(PINNA_SOURCE_DIR) + "/models/ear.ear", opts, d);
+  ASSERT_FALSE(d.hasErrors()) << d.formatBrief();
+  BuildOptions bo;
+  bo.quality = Quality::Preview;
+  std::vector<ExportNode> nodes = buildScene(s, bo, d);
+  ASSERT_FALSE(d.hasErrors()) << d.formatBrief();
+  ASSERT_EQ(nodes.size(), 1u);
+  MeshStats st = meshStats(nodes[0].mesh);
+  EXPECT_TRUE(st.closed());
+  EXPECT_TRUE(st.manifold());
+  EXPECT_EQ(st.components, 1u);
+  EXPECT_FALSE(selfIntersects(nodes[0].mesh));
+}
+
 TEST(Join, DifferenceCutsAwayTheSecondSolid) {
   // A rod of radius 4 cut by a thicker cross bar of radius 5: the rod falls in
   // two. The part removed is the rod within the bar, integrated numerically.
