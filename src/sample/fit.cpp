@@ -76,42 +76,83 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
     }
     return r;
   };
-  auto close = [&](const Eigen::VectorXd& r) {
-    const bool polishing = quality == Quality::Final;  // final builds are dear: a looser finish
-    for (Eigen::Index k = 0; k < n; ++k) {
-      int i = fit[static_cast<size_t>(k)];
-      double tol = i >= 8 ? (polishing ? opts.finalAngleTolerance : opts.angleTolerance)
-                          : (polishing ? opts.finalLengthTolerance : opts.lengthTolerance) * std::abs(targets.at(i));
-      if (std::abs(r[k]) > tol) return false;
-    }
-    return true;
-  };
   Eigen::MatrixXd jacobian = Eigen::MatrixXd::Identity(n, n);  // d measured / d param
   Eigen::VectorXd x(n), r = residual(m);
   for (Eigen::Index k = 0; k < n; ++k) x[k] = param[fit[static_cast<size_t>(k)]];
-  out.converged = close(r);
   // One Broyden step from x; false when no build (of up to four halvings) succeeds.
   // A trust region: each param stays within half to one and a half times
   // its target (lengths) or 20 degrees of it (angles), so a measure that
   // stops following its param (a feature at the end of its travel) cannot
-  // send the step away.
+  // send the step away. The region is kept per param: one that would leave
+  // it stops at its edge, and the others are solved again for their own
+  // measures with it held there, so the rest of the fit goes on.
+  auto tolerance = [&](Eigen::Index k) {
+    int i = fit[static_cast<size_t>(k)];
+    const bool polishing = quality == Quality::Final;
+    return i >= 8 ? (polishing ? opts.finalAngleTolerance : opts.angleTolerance)
+                  : (polishing ? opts.finalLengthTolerance : opts.lengthTolerance) * std::abs(targets.at(i));
+  };
+  auto close = [&](const Eigen::VectorXd& r) {
+    for (Eigen::Index k = 0; k < n; ++k)
+      if (std::abs(r[k]) > tolerance(k)) return false;
+    return true;
+  };
   auto bounded = [&](Eigen::VectorXd step) {
     if (!step.allFinite()) step = -r;
-    double scale = 1;
-    for (Eigen::Index k = 0; k < n; ++k) {
-      int i = fit[static_cast<size_t>(k)];
-      double t = targets.at(i);
-      double lo = i >= 8 ? t - 20 : 0.5 * t, hi = i >= 8 ? t + 20 : 1.5 * t;
-      double next = x[k] + step[k];
-      if (next > hi && step[k] > 0) scale = std::min(scale, std::max(0.0, (hi - x[k]) / step[k]));
-      if (next < lo && step[k] < 0) scale = std::min(scale, std::max(0.0, (lo - x[k]) / step[k]));
+    std::vector<bool> held(static_cast<size_t>(n), false);
+    for (Eigen::Index pass = 0; pass < n; ++pass) {
+      bool clipped = false;
+      for (Eigen::Index k = 0; k < n; ++k) {
+        if (held[static_cast<size_t>(k)]) continue;
+        int i = fit[static_cast<size_t>(k)];
+        double t = targets.at(i);
+        double lo = i >= 8 ? t - 20 : 0.5 * t, hi = i >= 8 ? t + 20 : 1.5 * t;
+        double next = x[k] + step[k];
+        if (next <= hi && next >= lo) continue;
+        step[k] = next > hi ? std::max(0.0, hi - x[k]) : std::min(0.0, lo - x[k]);
+        held[static_cast<size_t>(k)] = clipped = true;
+      }
+      if (!clipped) break;
+      std::vector<Eigen::Index> free;
+      for (Eigen::Index k = 0; k < n; ++k)
+        if (!held[static_cast<size_t>(k)]) free.push_back(k);
+      if (free.empty()) break;
+      const auto nf = static_cast<Eigen::Index>(free.size());
+      Eigen::VectorXd heldStep = step;
+      for (Eigen::Index k : free) heldStep[k] = 0;
+      Eigen::VectorXd rest = -(r + jacobian * heldStep);
+      Eigen::MatrixXd jf(nf, nf);
+      Eigen::VectorXd rf(nf);
+      for (Eigen::Index a = 0; a < nf; ++a) {
+        rf[a] = rest[free[static_cast<size_t>(a)]];
+        for (Eigen::Index b = 0; b < nf; ++b) jf(a, b) = jacobian(free[static_cast<size_t>(a)], free[static_cast<size_t>(b)]);
+      }
+      Eigen::VectorXd sf = jf.fullPivLu().solve(rf);
+      if (!sf.allFinite()) sf = rf;
+      for (Eigen::Index a = 0; a < nf; ++a) step[free[static_cast<size_t>(a)]] = sf[a];
     }
-    return Eigen::VectorXd(step * scale);
+    // Nothing is left to gain when every measure still free is within its
+    // tolerance: the rest stand at the edge of the region.
+    bool gain = false;
+    for (Eigen::Index k = 0; k < n; ++k)
+      if (step[k] != 0 && std::abs(r[k]) > tolerance(k)) gain = true;
+    if (!gain) step.setZero();
+    return step;
   };
+  out.converged = close(r);
   auto stepOnce = [&](int& budget) {
     Eigen::VectorXd step = bounded(-jacobian.fullPivLu().solve(r));
     if (step.norm() == 0) return false;  // at the edge of the region: nothing left to try
+    // A step must not make the ear worse: a measure that jumps (its feature
+    // found somewhere else, or gone) would also teach the Jacobian nonsense.
+    // Such a step, like one that does not build, is halved and tried again.
+    auto merit = [&](const Eigen::VectorXd& res) {
+      double sum = 0;
+      for (Eigen::Index k = 0; k < n; ++k) sum += (res[k] / tolerance(k)) * (res[k] / tolerance(k));
+      return sum;
+    };
     Measurement nm;
+    Eigen::VectorXd nr;
     bool built = false;
     for (int tries = 0; tries < 4 && !built && budget > 0; ++tries, step *= 0.5) {
       --budget;
@@ -119,14 +160,16 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
       for (Eigen::Index k = 0; k < n; ++k) param[fit[static_cast<size_t>(k)]] = next[k];
       Diagnostics attempt;
       built = build(nm, attempt);
-      if (built) break;
+      if (!built) continue;
+      nr = residual(nm);
+      if (merit(nr) <= merit(r)) break;
+      built = false;
     }
     if (!built) {
       for (Eigen::Index k = 0; k < n; ++k) param[fit[static_cast<size_t>(k)]] = x[k];
       return false;
     }
     Eigen::VectorXd next = x + step;
-    Eigen::VectorXd nr = residual(nm);
     double ss = step.squaredNorm();
     if (ss > 0) jacobian += ((nr - r) - jacobian * step) * step.transpose() / ss;
     // Each measure grows with its own param; the surface is measured to
