@@ -92,7 +92,7 @@ target_link_libraries(pinna_build PUBLIC pinna_eval pinna_sweep pinna_export PRI
 find_package(nlohmann_json 3 REQUIRED)
 # CIPIC measures: the population and measuring a built surface.
 add_library(pinna_measure STATIC src/measure/measure.cpp src/sample/population.cpp)
-target_link_libraries(pinna_measure PUBLIC pinna_mesh PRIVATE Eigen3::Eigen pinna_warnings)
+target_link_libraries(pinna_measure PUBLIC pinna_mesh PRIVATE pinna_kernel Eigen3::Eigen pinna_warnings)
 
 add_library(pinna_sample STATIC src/sample/sample.cpp src/sample/fit.cpp)
 target_link_libraries(pinna_sample PUBLIC pinna_build pinna_measure PRIVATE nlohmann_json::nlohmann_json Eigen3::Eigen

@@ -20,6 +20,12 @@ namespace pinna {
 /// the polygon crosses itself or repeats a point.
 bool triangulatePolygon(const std::vector<Vec2>& polygon, std::vector<std::array<int, 3>>& triangles);
 
+/// The convex hull of `points`: its corners counterclockwise from the
+/// smallest (by x, then y), without points on its edges (CGAL's
+/// `convex_hull_2`, exact predicates). Fewer than three distinct points come
+/// back sorted.
+std::vector<Vec2> convexHull(const std::vector<Vec2>& points);
+
 /// Whether any two faces of `mesh` (triangulated) intersect other than at
 /// shared vertices and edges. Uses CGAL's Polygon Mesh Processing with exact
 /// predicates; cost O(n log n) in the number of triangles.

@@ -3,6 +3,7 @@
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Triangulation_face_base_with_info_2.h>
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
+#include <CGAL/convex_hull_2.h>
 #include <CGAL/Polygon_mesh_processing/connected_components.h>
 #include <CGAL/Polygon_mesh_processing/corefinement.h>
 #include <CGAL/Polygon_mesh_processing/orientation.h>
@@ -10,6 +11,7 @@
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
 #include <CGAL/Surface_mesh.h>
 
+#include <algorithm>
 #include <list>
 
 #include "pinna/fault.hpp"
@@ -132,6 +134,22 @@ struct PartVisitor : CGAL::Polygon_mesh_processing::Corefinement::Default_visito
 };
 
 }  // namespace
+
+std::vector<Vec2> convexHull(const std::vector<Vec2>& points) {
+  std::vector<K::Point_2> in;
+  in.reserve(points.size());
+  for (const Vec2& p : points) in.emplace_back(p.x, p.y);
+  std::sort(in.begin(), in.end());
+  in.erase(std::unique(in.begin(), in.end()), in.end());
+  std::vector<K::Point_2> h;
+  if (in.size() < 3) h = in;
+  else CGAL::convex_hull_2(in.begin(), in.end(), std::back_inserter(h));
+  std::rotate(h.begin(), std::min_element(h.begin(), h.end()), h.end());
+  std::vector<Vec2> out;
+  out.reserve(h.size());
+  for (const K::Point_2& p : h) out.emplace_back(p.x(), p.y());
+  return out;
+}
 
 struct ExactSolid {
   kernel::ExactSurfaceMesh sm;

@@ -8,6 +8,8 @@
 #include <optional>
 #include <vector>
 
+#include "pinna/kernel.hpp"
+
 namespace pinna {
 
 namespace {
@@ -18,23 +20,14 @@ double cross(const P2& o, const P2& a, const P2& b) {
   return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
 }
 
-// Convex hull, counterclockwise (Andrew's monotone chain).
-std::vector<P2> hull(std::vector<P2> p) {
-  std::sort(p.begin(), p.end());
-  p.erase(std::unique(p.begin(), p.end()), p.end());
-  if (p.size() < 3) return p;
-  std::vector<P2> h(2 * p.size());
-  size_t k = 0;
-  for (size_t i = 0; i < p.size(); ++i) {
-    while (k >= 2 && cross(h[k - 2], h[k - 1], p[i]) <= 0) --k;
-    h[k++] = p[i];
-  }
-  for (size_t i = p.size() - 1, t = k + 1; i > 0; --i) {
-    while (k >= t && cross(h[k - 2], h[k - 1], p[i - 1]) <= 0) --k;
-    h[k++] = p[i - 1];
-  }
-  h.resize(k - 1);
-  return h;
+// Convex hull, counterclockwise from the smallest point.
+std::vector<P2> hull(const std::vector<P2>& p) {
+  std::vector<Vec2> in;
+  in.reserve(p.size());
+  for (const P2& q : p) in.emplace_back(q[0], q[1]);
+  std::vector<P2> out;
+  for (const Vec2& q : convexHull(in)) out.push_back({q.x, q.y});
+  return out;
 }
 
 // The outermost surface seen from the side: a grid over the lateral plane
