@@ -37,6 +37,9 @@ struct FitResult {
   int finalBuilds = 0;
   bool converged = false;
   std::vector<std::string> unmeasured;  // targets measure cannot take yet: left as given
+  // When the asked values did not build: how far toward the script's own
+  // values the params were moved so that they do (0.5 halfway, 1 all the way).
+  double homeward = 0;
 };
 
 /// The targets a run asks for: the measure params of `script` that `defines`

@@ -198,6 +198,9 @@ void reportFit(const std::map<int, double>& targets, const pinna::FitResult& fit
   std::printf("fitted to the surface in %d preview build%s", fit.builds, fit.builds == 1 ? "" : "s");
   if (fit.finalBuilds) std::printf(" and %d final build%s", fit.finalBuilds, fit.finalBuilds == 1 ? "" : "s");
   std::printf("%s:\n", fit.converged ? "" : " (not converged: the closest reached)");
+  if (fit.homeward > 0)
+    std::printf("  the asked values do not build: the fit went %s toward the script's own values to find params that do\n",
+                fit.homeward < 1 ? "halfway" : "all the way");
   for (const auto& [i, want] : targets) {
     const auto& got = final.value[static_cast<size_t>(i)];
     std::string param;

@@ -2,6 +2,7 @@
 
 #include <Eigen/Dense>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -61,8 +62,35 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
     }
     return true;
   };
+  // The script's own value of each target's param: the ear it builds when
+  // nothing is asked, where a walk back from params that do not build ends.
+  auto home = [&] {
+    std::map<int, double> h;
+    Diagnostics quiet;
+    Scene scene = evaluateFile(path, base, quiet);
+    for (const ParamInfo& p : scene.params)
+      for (const auto& [i, v] : targets)
+        if (p.name == kMeasureNames[static_cast<size_t>(i)]) h[i] = i >= 8 ? p.value.x * kDeg : p.value.x;
+    for (const auto& [i, v] : targets) h.emplace(i, v);
+    return h;
+  }();
   Measurement m;
-  if (!build(m, diags)) return false;
+  {
+    // The asked values themselves may not build (a blend folds, a cut meets
+    // a surface that crosses itself): then the fit starts halfway to the
+    // script's own values, or at them.
+    Diagnostics first;
+    bool built = build(m, first);
+    for (double f : {0.5, 1.0}) {
+      if (built) break;
+      for (auto& [i, v] : param) v = targets.at(i) + (home.at(i) - targets.at(i)) * f;
+      Diagnostics again;
+      built = build(m, again);
+      if (built) first = std::move(again), out.homeward = f;
+    }
+    diags.append(first);
+    if (!built) return false;
+  }
   for (const auto& [i, v] : targets) {
     if (m.value[static_cast<size_t>(i)]) fit.push_back(i);
     else out.unmeasured.push_back(kMeasureNames[static_cast<size_t>(i)]);
@@ -109,7 +137,7 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
         double lo = i >= 8 ? t - 20 : 0.5 * t, hi = i >= 8 ? t + 20 : 1.5 * t;
         double next = x[k] + step[k];
         if (next <= hi && next >= lo) continue;
-        step[k] = next > hi ? std::max(0.0, hi - x[k]) : std::min(0.0, lo - x[k]);
+        step[k] = std::clamp(next, lo, hi) - x[k];
         held[static_cast<size_t>(k)] = clipped = true;
       }
       if (!clipped) break;
@@ -191,16 +219,23 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
     Diagnostics attempt;
     bool finalBuilt = build(fm, attempt);
     // A blend can fold at final quality where the preview had none to fold:
-    // walk the params back toward the asked values (where the fit started)
-    // until a final build succeeds, so the fit never hands out params that
-    // do not build.
-    Eigen::VectorXd start(n);
-    for (Eigen::Index k = 0; k < n; ++k) start[k] = targets.at(fit[static_cast<size_t>(k)]);
-    for (int back = 0; back < 3 && !finalBuilt; ++back) {
-      x = back < 2 ? Eigen::VectorXd(start + (x - start) * 0.5) : start;
+    // walk the params back toward the asked values (where the fit started),
+    // then on toward the script's own, until a final build succeeds, so the
+    // fit never hands out params that do not build.
+    Eigen::VectorXd start(n), own(n);
+    for (Eigen::Index k = 0; k < n; ++k) {
+      start[k] = targets.at(fit[static_cast<size_t>(k)]);
+      own[k] = home.at(fit[static_cast<size_t>(k)]);
+    }
+    const Eigen::VectorXd from = x;
+    const std::vector<Eigen::VectorXd> back = {start + (from - start) * 0.5, start + (from - start) * 0.25, start,
+                                               start + (own - start) * 0.5, own};
+    for (size_t b = 0; b < back.size() && !finalBuilt; ++b) {
+      x = back[b];
       for (Eigen::Index k = 0; k < n; ++k) param[fit[static_cast<size_t>(k)]] = x[k];
       Diagnostics again;
       finalBuilt = build(fm, again);
+      if (finalBuilt && b >= 3) out.homeward = std::max(out.homeward, b == 3 ? 0.5 : 1.0);
     }
     if (finalBuilt) {
       m = fm;

@@ -1,6 +1,7 @@
 // `pinna measure` on synthetic shapes whose answers are known.
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "../support/process.hpp"
@@ -283,6 +284,68 @@ TEST(Fit, TheEarMeasuresAsAskedWithinTolerance) {
     // Fitted within its own, tighter tolerance.
     EXPECT_NEAR(*r.measured.value[4], t.d5, 0.006 * t.d5);
   }
+}
+
+TEST(Fit, AskedValuesThatDoNotBuildStartTheFitTowardTheScriptsOwn) {
+  // A plate d5 tall with a post across it at z = 16.5..19.5 mm: a plate
+  // shorter than 33 mm does not reach the post, and the union fails.
+  const std::string src = R"(param d5 = 40 mm
+rule oval(w, h) = section {
+  start (w / 2, 0)
+  curve (w / 2, 0.276 * h), (0.276 * w, h / 2), (0, h / 2)
+  smooth (-w / 2, 0.276 * h), (-w / 2, 0)
+  smooth (-0.276 * w, -h / 2), (0, -h / 2)
+  smooth (w / 2, -0.276 * h), (w / 2, 0)
+}
+path up {
+  start (0, -6 mm, -d5 / 2)
+  line (0, -6 mm, d5 / 2)
+}
+path across {
+  start (-12 mm, -6 mm, 18 mm)
+  line (12 mm, -6 mm, 18 mm)
+}
+part plate = sweep up {
+  samples 16
+  between 2
+  up (0, 1, 0)
+  cap flat
+  key 0 oval(16 mm, 8 mm)
+  key 1 oval(16 mm, 8 mm)
+}
+part post = sweep across {
+  samples 8
+  between 2
+  up (0, 0, 1)
+  cap flat
+  key 0 oval(3 mm, 3 mm)
+  key 1 oval(3 mm, 3 mm)
+}
+export union(plate, post)
+)";
+  fs::path file = fs::path(PINNA_BUILD_DIR) / "test-out" / "fit-homeward.ear";
+  fs::create_directories(file.parent_path());
+  std::ofstream(file) << src;
+  EvalOptions asked;
+  asked.defines = {{"d5", "30 mm"}};
+  Diagnostics first;
+  Scene s = evaluateFile(file.string(), asked, first);
+  ASSERT_FALSE(first.hasErrors()) << first.formatBrief();
+  BuildOptions bo;
+  bo.quality = Quality::Preview;
+  buildScene(s, bo, first);
+  ASSERT_TRUE(first.hasErrors()) << "the asked plate should not reach the post";
+  Diagnostics d;
+  FitResult r;
+  ASSERT_TRUE(fitToMeasures(file.string(), EvalOptions{}, {{4, 30.0}}, FitOptions{}, r, d)) << d.formatBrief();
+  EXPECT_FALSE(d.hasErrors()) << d.formatBrief();
+  EXPECT_EQ(r.homeward, 0.5);
+  EXPECT_FALSE(r.converged);
+  ASSERT_EQ(r.defines.size(), 1u);
+  double param = std::stod(r.defines[0].value);
+  EXPECT_GE(param, 33.0);  // it still builds
+  EXPECT_LE(param, 35.0);  // started halfway (35 mm), then went toward 30
+  ASSERT_TRUE(r.measured.value[4]);
 }
 
 TEST(Fit, TargetsFromTheCommandLineAreTheOverriddenMeasureParams) {
