@@ -314,10 +314,7 @@ part plate = sweep up {
   key 1 oval(16 mm, 8 mm)
 }
 part post = sweep across {
-  samples 8
-  between 2
   up (0, 0, 1)
-  cap flat
   key 0 oval(3 mm, 3 mm)
   key 1 oval(3 mm, 3 mm)
 }
