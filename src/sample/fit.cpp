@@ -64,6 +64,7 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
   };
   // The script's own value of each target's param: the ear it builds when
   // nothing is asked, where a walk back from params that do not build ends.
+  // Evaluated only when a build fails.
   auto home = [&] {
     std::map<int, double> h;
     Diagnostics quiet;
@@ -73,7 +74,7 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
         if (p.name == kMeasureNames[static_cast<size_t>(i)]) h[i] = i >= 8 ? p.value.x * kDeg : p.value.x;
     for (const auto& [i, v] : targets) h.emplace(i, v);
     return h;
-  }();
+  };
   Measurement m;
   {
     // The asked values themselves may not build (a blend folds, a cut meets
@@ -81,9 +82,10 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
     // script's own values, or at them.
     Diagnostics first;
     bool built = build(m, first);
+    const std::map<int, double> own = built ? std::map<int, double>{} : home();
     for (double f : {0.5, 1.0}) {
       if (built) break;
-      for (auto& [i, v] : param) v = targets.at(i) + (home.at(i) - targets.at(i)) * f;
+      for (auto& [i, v] : param) v = targets.at(i) + (own.at(i) - targets.at(i)) * f;
       Diagnostics again;
       built = build(m, again);
       if (built) first = std::move(again), out.homeward = f;
@@ -120,9 +122,9 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
     return i >= 8 ? (polishing ? opts.finalAngleTolerance : opts.angleTolerance)
                   : (polishing ? opts.finalLengthTolerance : opts.lengthTolerance) * std::abs(targets.at(i));
   };
-  auto close = [&](const Eigen::VectorXd& r) {
+  auto close = [&](const Eigen::VectorXd& res) {
     for (Eigen::Index k = 0; k < n; ++k)
-      if (std::abs(r[k]) > tolerance(k)) return false;
+      if (std::abs(res[k]) > tolerance(k)) return false;
     return true;
   };
   auto bounded = [&](Eigen::VectorXd step) {
@@ -145,19 +147,11 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
       for (Eigen::Index k = 0; k < n; ++k)
         if (!held[static_cast<size_t>(k)]) free.push_back(k);
       if (free.empty()) break;
-      const auto nf = static_cast<Eigen::Index>(free.size());
       Eigen::VectorXd heldStep = step;
-      for (Eigen::Index k : free) heldStep[k] = 0;
-      Eigen::VectorXd rest = -(r + jacobian * heldStep);
-      Eigen::MatrixXd jf(nf, nf);
-      Eigen::VectorXd rf(nf);
-      for (Eigen::Index a = 0; a < nf; ++a) {
-        rf[a] = rest[free[static_cast<size_t>(a)]];
-        for (Eigen::Index b = 0; b < nf; ++b) jf(a, b) = jacobian(free[static_cast<size_t>(a)], free[static_cast<size_t>(b)]);
-      }
-      Eigen::VectorXd sf = jf.fullPivLu().solve(rf);
-      if (!sf.allFinite()) sf = rf;
-      for (Eigen::Index a = 0; a < nf; ++a) step[free[static_cast<size_t>(a)]] = sf[a];
+      heldStep(free).setZero();
+      const Eigen::VectorXd rest = -(r + jacobian * heldStep);
+      Eigen::VectorXd sf = Eigen::MatrixXd(jacobian(free, free)).fullPivLu().solve(Eigen::VectorXd(rest(free)));
+      step(free) = sf.allFinite() ? sf : Eigen::VectorXd(rest(free));
     }
     // Nothing is left to gain when every measure still free is within its
     // tolerance: the rest stand at the edge of the region.
@@ -223,9 +217,10 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
     // then on toward the script's own, until a final build succeeds, so the
     // fit never hands out params that do not build.
     Eigen::VectorXd start(n), own(n);
+    const std::map<int, double> ownValues = finalBuilt ? std::map<int, double>{} : home();
     for (Eigen::Index k = 0; k < n; ++k) {
       start[k] = targets.at(fit[static_cast<size_t>(k)]);
-      own[k] = home.at(fit[static_cast<size_t>(k)]);
+      own[k] = finalBuilt ? start[k] : ownValues.at(fit[static_cast<size_t>(k)]);
     }
     const Eigen::VectorXd from = x;
     const std::vector<Eigen::VectorXd> back = {start + (from - start) * 0.5, start + (from - start) * 0.25, start,
