@@ -106,7 +106,10 @@ std::string sampledEarJson(const SampleOptions& opts, const SampledEar& ear) {
   nlohmann::ordered_json params;
   for (const Define& d : ear.fit.defines) params[d.name] = d.value;
   j["params"] = params;
-  j["fit"] = {{"builds", ear.fit.builds}, {"final_builds", ear.fit.finalBuilds}, {"converged", ear.fit.converged}};
+  j["fit"] = {{"builds", ear.fit.builds},
+              {"final_builds", ear.fit.finalBuilds},
+              {"converged", ear.fit.converged},
+              {"homeward", ear.fit.homeward}};
   j["units"] = {{"d1-d8", "mm"}, {"theta1-theta2", "deg"}};
   j["applied"] = ear.applied;
   return j.dump(2) + "\n";

@@ -1,6 +1,7 @@
 // The population sampler: the draw itself, and `pinna sample` end to end.
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 
 #include <nlohmann/json.hpp>
 
@@ -122,6 +123,59 @@ TEST(Sample, EachEarIsFittedToItsDrawnMeasures) {
   double d5 = j["requested"]["d5"], t1 = j["requested"]["theta1"];
   EXPECT_NEAR(j["measured"]["d5"].get<double>(), d5, 0.03 * d5);
   EXPECT_NEAR(j["measured"]["theta1"].get<double>(), t1, 2.0);
+}
+
+TEST(Sample, AnEarWhoseDrawnValuesDoNotBuildSaysHowFarItsFitWentHome) {
+  // A plate d5 tall and a post whose height rises twice as fast: they meet
+  // only while d5 <= 23 mm, so no drawn pinna height (54 mm and more) builds,
+  // nor halfway back to the script's own 20 mm; the script's own value does.
+  const std::string src = R"(param d5 = 20 mm
+rule oval(w, h) = section {
+  start (w / 2, 0)
+  curve (w / 2, 0.276 * h), (0.276 * w, h / 2), (0, h / 2)
+  smooth (-w / 2, 0.276 * h), (-w / 2, 0)
+  smooth (-0.276 * w, -h / 2), (0, -h / 2)
+  smooth (w / 2, -0.276 * h), (w / 2, 0)
+}
+path up {
+  start (0, -6 mm, -d5 / 2)
+  line (0, -6 mm, d5 / 2)
+}
+path across {
+  start (-12 mm, -6 mm, d5 - 10 mm)
+  line (12 mm, -6 mm, d5 - 10 mm)
+}
+part plate = sweep up {
+  samples 16
+  between 2
+  up (0, 1, 0)
+  cap flat
+  key 0 oval(16 mm, 8 mm)
+  key 1 oval(16 mm, 8 mm)
+}
+part post = sweep across {
+  up (0, 0, 1)
+  key 0 oval(3 mm, 3 mm)
+  key 1 oval(3 mm, 3 mm)
+}
+export union(plate, post)
+)";
+  fs::path dir = fs::path(PINNA_BUILD_DIR) / "test-out" / "sample-home";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  fs::path script = dir / "plate.ear";
+  std::ofstream(script) << src;
+  test::ChildResult r = test::runChild(
+      {"sample", "--count", "1", "--seed", "3", "-o", (dir / "out").string(), "--model", script.string(), "--quality",
+       "preview"},
+      {}, test::kSanitized ? 900 : 120);
+  ASSERT_EQ(r.status, 0) << r.err;
+  nlohmann::json j = nlohmann::json::parse(test::readText((dir / "out" / "ear-0001.json").string()));
+  EXPECT_GE(j["requested"]["d5"].get<double>(), 54.0);
+  EXPECT_EQ(j["fit"]["homeward"].get<double>(), 1.0);
+  EXPECT_FALSE(j["fit"]["converged"].get<bool>());
+  EXPECT_LE(std::stod(j["params"]["d5"].get<std::string>()), 23.0);
+  EXPECT_TRUE(fs::exists(dir / "out" / "ear-0001.glb"));
 }
 
 TEST(Sample, AnEarThatFailsIsNamedAndTheOthersAreKept) {
