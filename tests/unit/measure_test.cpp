@@ -289,37 +289,7 @@ TEST(Fit, TheEarMeasuresAsAskedWithinTolerance) {
 TEST(Fit, AskedValuesThatDoNotBuildStartTheFitTowardTheScriptsOwn) {
   // A plate d5 tall with a post across it at z = 16.5..19.5 mm: a plate
   // shorter than 33 mm does not reach the post, and the union fails.
-  const std::string src = R"(param d5 = 40 mm
-rule oval(w, h) = section {
-  start (w / 2, 0)
-  curve (w / 2, 0.276 * h), (0.276 * w, h / 2), (0, h / 2)
-  smooth (-w / 2, 0.276 * h), (-w / 2, 0)
-  smooth (-0.276 * w, -h / 2), (0, -h / 2)
-  smooth (w / 2, -0.276 * h), (w / 2, 0)
-}
-path up {
-  start (0, -6 mm, -d5 / 2)
-  line (0, -6 mm, d5 / 2)
-}
-path across {
-  start (-12 mm, -6 mm, 18 mm)
-  line (12 mm, -6 mm, 18 mm)
-}
-part plate = sweep up {
-  samples 16
-  between 2
-  up (0, 1, 0)
-  cap flat
-  key 0 oval(16 mm, 8 mm)
-  key 1 oval(16 mm, 8 mm)
-}
-part post = sweep across {
-  up (0, 0, 1)
-  key 0 oval(3 mm, 3 mm)
-  key 1 oval(3 mm, 3 mm)
-}
-export union(plate, post)
-)";
+  const std::string src = test::plateAndPost("40 mm", "18 mm");
   fs::path file = fs::path(PINNA_BUILD_DIR) / "test-out" / "fit-homeward.ear";
   fs::create_directories(file.parent_path());
   std::ofstream(file) << src;

@@ -129,37 +129,7 @@ TEST(Sample, AnEarWhoseDrawnValuesDoNotBuildSaysHowFarItsFitWentHome) {
   // A plate d5 tall and a post whose height rises twice as fast: they meet
   // only while d5 <= 23 mm, so no drawn pinna height (54 mm and more) builds,
   // nor halfway back to the script's own 20 mm; the script's own value does.
-  const std::string src = R"(param d5 = 20 mm
-rule oval(w, h) = section {
-  start (w / 2, 0)
-  curve (w / 2, 0.276 * h), (0.276 * w, h / 2), (0, h / 2)
-  smooth (-w / 2, 0.276 * h), (-w / 2, 0)
-  smooth (-0.276 * w, -h / 2), (0, -h / 2)
-  smooth (w / 2, -0.276 * h), (w / 2, 0)
-}
-path up {
-  start (0, -6 mm, -d5 / 2)
-  line (0, -6 mm, d5 / 2)
-}
-path across {
-  start (-12 mm, -6 mm, d5 - 10 mm)
-  line (12 mm, -6 mm, d5 - 10 mm)
-}
-part plate = sweep up {
-  samples 16
-  between 2
-  up (0, 1, 0)
-  cap flat
-  key 0 oval(16 mm, 8 mm)
-  key 1 oval(16 mm, 8 mm)
-}
-part post = sweep across {
-  up (0, 0, 1)
-  key 0 oval(3 mm, 3 mm)
-  key 1 oval(3 mm, 3 mm)
-}
-export union(plate, post)
-)";
+  const std::string src = test::plateAndPost("20 mm", "d5 - 10 mm");
   fs::path dir = fs::path(PINNA_BUILD_DIR) / "test-out" / "sample-home";
   fs::remove_all(dir);
   fs::create_directories(dir);

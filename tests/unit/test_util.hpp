@@ -111,4 +111,41 @@ part tight = sweep bend {
 }
 )";
 
+/// A plate d5 tall, centred on the origin (`d5` is its script's own value),
+/// joined to a post across it at height `postZ` (an expression, which may
+/// use d5): the union fails where the plate does not reach the post.
+inline std::string plateAndPost(const std::string& d5, const std::string& postZ) {
+  return "param d5 = " + d5 + R"(
+rule oval(w, h) = section {
+  start (w / 2, 0)
+  curve (w / 2, 0.276 * h), (0.276 * w, h / 2), (0, h / 2)
+  smooth (-w / 2, 0.276 * h), (-w / 2, 0)
+  smooth (-0.276 * w, -h / 2), (0, -h / 2)
+  smooth (w / 2, -0.276 * h), (w / 2, 0)
+}
+path up {
+  start (0, -6 mm, -d5 / 2)
+  line (0, -6 mm, d5 / 2)
+}
+path across {
+  start (-12 mm, -6 mm, )" + postZ + R"()
+  line (12 mm, -6 mm, )" + postZ + R"()
+}
+part plate = sweep up {
+  samples 16
+  between 2
+  up (0, 1, 0)
+  cap flat
+  key 0 oval(16 mm, 8 mm)
+  key 1 oval(16 mm, 8 mm)
+}
+part post = sweep across {
+  up (0, 0, 1)
+  key 0 oval(3 mm, 3 mm)
+  key 1 oval(3 mm, 3 mm)
+}
+export union(plate, post)
+)";
+}
+
 }  // namespace pinna::test
