@@ -287,6 +287,9 @@ TEST(Reliability, OutputsAreByteIdenticalAcrossRunsAndThreadCounts) {
     }
   }
   // Final quality (blend fairing and subdivision) too, serial against parallel.
+  // Under the sanitizers these two builds take minutes and check nothing about
+  // memory that Models/ShippedModel.BuildsToAValidWatertightFile/ear does not.
+  if (test::kSanitized) return;
   std::string a, b;
   for (const char* threads : {"1", "2"}) {
     fs::path out = dir / (std::string("final-") + threads + ".glb");
@@ -314,6 +317,10 @@ TEST(Reliability, EveryShippedModelIsTested) { EXPECT_GE(shippedModels().size(),
 // One test per model, so ctest runs them side by side. Each builds at final
 // quality to .glb, which goes through the Khronos validator and the
 // independent solid check; the default ear is also written and checked as STL.
+// Under the sanitizers, where a final build takes one to two minutes, only the
+// default ear is built at final quality; the others are built at preview, so
+// every script's own path through parse, evaluation, sweep and union still runs
+// sanitized, and the final stages run on the default ear.
 class ShippedModel : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(ShippedModel, BuildsToAValidWatertightFile) {
@@ -324,7 +331,10 @@ TEST_P(ShippedModel, BuildsToAValidWatertightFile) {
   std::replace(stem.begin(), stem.end(), '/', '-');
   fs::path dir = outDir("model-" + stem);  // one folder each: the tests run side by side
   fs::path glb = dir / (stem + ".glb"), stl = dir / (stem + ".stl");
-  test::ChildResult r = test::runChild({"build", script.string(), "-o", glb.string()});
+  bool preview = test::kSanitized && GetParam() != "ear.ear";
+  test::ChildResult r = test::runChild(preview ? std::vector<std::string>{"build", script.string(), "-o", glb.string(),
+                                                                          "--quality", "preview"}
+                                               : std::vector<std::string>{"build", script.string(), "-o", glb.string()});
   ASSERT_EQ(r.status, 0) << r.err;
   std::vector<fs::path> files = {glb};
   if (GetParam() == "ear.ear") {
