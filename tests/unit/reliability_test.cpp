@@ -331,10 +331,9 @@ TEST_P(ShippedModel, BuildsToAValidWatertightFile) {
   std::replace(stem.begin(), stem.end(), '/', '-');
   fs::path dir = outDir("model-" + stem);  // one folder each: the tests run side by side
   fs::path glb = dir / (stem + ".glb"), stl = dir / (stem + ".stl");
-  bool preview = test::kSanitized && GetParam() != "ear.ear";
-  test::ChildResult r = test::runChild(preview ? std::vector<std::string>{"build", script.string(), "-o", glb.string(),
-                                                                          "--quality", "preview"}
-                                               : std::vector<std::string>{"build", script.string(), "-o", glb.string()});
+  std::vector<std::string> args = {"build", script.string(), "-o", glb.string()};
+  if (test::kSanitized && GetParam() != "ear.ear") args.insert(args.end(), {"--quality", "preview"});
+  test::ChildResult r = test::runChild(args);
   ASSERT_EQ(r.status, 0) << r.err;
   std::vector<fs::path> files = {glb};
   if (GetParam() == "ear.ear") {
