@@ -35,7 +35,7 @@ std::vector<P2> hull(const std::vector<P2>& p) {
 // plane fitted to all of it (so the pinna's flare does not tilt every
 // profile); NaN where nothing stands out (the canal's inside, beyond the ear).
 struct Relief {
-  double x0 = 0, z0 = 0, cell = 0.2;
+  double x0 = 0, z0 = 0, cell = 0.05;
   int nx = 0, nz = 0;
   std::vector<double> h;
   double at(double x, double z) const {  // bilinear; a hole reads as the head plane
@@ -125,6 +125,31 @@ struct Profile {
   static constexpr double kStep = 0.1;
   std::vector<double> v;
   double pos(size_t i) const { return static_cast<double>(i) * kStep; }
+  // Where the relief crosses `level` between samples i and i + 1, linearly.
+  double crossing(size_t i, double level) const {
+    const double dv = v[i + 1] - v[i];
+    const double t = dv == 0 ? 0.5 : std::clamp((level - v[i]) / dv, 0.0, 1.0);
+    return pos(i) + t * kStep;
+  }
+  // A ridge's crest: the middle of its cap within 0.1 mm of its top at
+  // sample i, so a broad crest does not wander with every small wiggle.
+  double crest(size_t i) const {
+    const double level = v[i] - 0.1;
+    size_t a = i, b = i;
+    while (a > 0 && v[a - 1] >= level) --a;
+    while (b + 1 < v.size() && v[b + 1] >= level) ++b;
+    const double from = a > 0 ? crossing(a - 1, level) : pos(a);
+    const double to = b + 1 < v.size() ? crossing(b, level) : pos(b);
+    return 0.5 * (from + to);
+  }
+  // The crest or floor at sample i, at the vertex of the parabola through it
+  // and its two neighbours: a landmark between samples moves smoothly.
+  double extremum(size_t i) const {
+    if (i == 0 || i + 1 >= v.size()) return pos(i);
+    const double curv = v[i - 1] - 2 * v[i] + v[i + 1];
+    if (curv == 0) return pos(i);
+    return pos(i) + std::clamp(0.5 * (v[i - 1] - v[i + 1]) / curv, -0.5, 0.5) * kStep;
+  }
 };
 
 Profile profile(const Relief& r, P2 o, P2 d, double len) {
@@ -175,7 +200,7 @@ std::optional<Rise> riseFrom(const Profile& p, double from, double prominence = 
       double mid = 0.5 * (p.v[lowAt] + p.v[highAt]);
       size_t w = lowAt;
       while (w < highAt && p.v[w] < mid) ++w;
-      return Rise{p.pos(w), p.pos(highAt)};
+      return Rise{w > lowAt ? p.crossing(w - 1, mid) : p.pos(w), fell ? p.crest(highAt) : p.extremum(highAt)};
     }
   }
   return std::nullopt;
@@ -237,8 +262,10 @@ void measureConcha(const Mesh& mesh, double side, P2 c, double axisAngle,
         size_t wb = floor, wf = floor;
         while (wb > rimB && pn.v[wb] < level) --wb;
         while (wf < rimF && pn.v[wf] < level) ++wf;
-        out.value[6] = pn.pos(wf) - pn.pos(wb);
-        notchFloor = along(along(a, d, -pad), d, pn.pos(floor));
+        const double backAt = wb < floor ? pn.crossing(wb, level) : pn.pos(wb);
+        const double frontAt = wf > floor ? pn.crossing(wf - 1, level) : pn.pos(wf);
+        out.value[6] = frontAt - backAt;
+        notchFloor = along(along(a, d, -pad), d, pn.extremum(floor));
       }
     }
   }
@@ -446,3 +473,4 @@ std::string measurementJson(const Measurement& m) {
 }
 
 }  // namespace pinna
+

@@ -194,9 +194,9 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
     Eigen::VectorXd next = x + step;
     double ss = step.squaredNorm();
     if (ss > 0) jacobian += ((nr - r) - jacobian * step) * step.transpose() / ss;
-    // Each measure grows with its own param; the surface is measured to
-    // 0.1 mm, so a small step can seem to change nothing. Keep each
-    // diagonal term from collapsing, so the next step is never empty.
+    // Each measure grows with its own param, but a small step can seem to
+    // change nothing (a faceted preview surface moves in small jumps). Keep
+    // each diagonal term from collapsing, so the next step is never empty.
     for (Eigen::Index k = 0; k < n; ++k) jacobian(k, k) = std::max(jacobian(k, k), 0.2);
     x = next, r = nr, m = nm;
     out.converged = close(r);

@@ -158,14 +158,22 @@ double reliefHeight(double x, double z) {
   return h;
 }
 
-Mesh reliefPlate() {
+// A notch with walls as steep as the plate's grid allows, 5 mm wide between
+// x = -2 and x = 3 on z = -10, in two flat-topped mesas 3 mm high.
+double steepNotchHeight(double x, double z) {
+  auto rise = [](double t) { return 1 / (1 + std::exp(-t / 0.02)); };
+  double mesas = rise(x + 6) * rise(7 - x) * (1 - rise(x + 2) * rise(3 - x));
+  return 3 + 3 * gauss(z + 10, 1.5) * mesas;
+}
+
+Mesh reliefPlate(double (*height)(double, double) = reliefHeight) {
   Mesh m;
   const double step = 0.25, x0 = -20, z0 = -25;
   const int nx = 161, nz = 281;
   for (int k = 0; k < nz; ++k)
     for (int j = 0; j < nx; ++j) {
       double x = x0 + j * step, z = z0 + k * step;
-      m.positions.push_back({x, -reliefHeight(x, z), z});
+      m.positions.push_back({x, -height(x, z), z});
     }
   for (int k = 0; k + 1 < nz; ++k)
     for (int j = 0; j + 1 < nx; ++j) {
@@ -231,6 +239,42 @@ TEST(Measure, TheConchasFeaturesAreFoundWhereTheyAre) {
   EXPECT_FALSE(n.value[0]);
   EXPECT_NE(n.why[6].find("incisure_back"), std::string::npos);
   EXPECT_TRUE(n.value[1]);
+}
+
+// Widths follow the surface smoothly, not in steps of the sampling: the
+// plate stretched across the axis by a few tenths of a percent at a time
+// measures d3 and d7 stretched by as much (a fit steps its params by less).
+TEST(Measure, WidthsFollowASlightStretchOfTheSurface) {
+  const std::map<std::string, Vec3> marks = {{"canal_entrance", Vec3(0, 0, 0)},
+                                             {"axis_top", Vec3(0, 0, 30)},
+                                             {"axis_bottom", Vec3(0, 0, -30)},
+                                             {"incisure_back", Vec3(-3, 0, -10)},
+                                             {"incisure_front", Vec3(4, 0, -10)}};
+  for (bool steep : {false, true}) {
+    const Mesh plate = steep ? reliefPlate(steepNotchHeight) : reliefPlate();
+    std::string err;
+    Measurement base;
+    ASSERT_TRUE(measurePinna(plate, marks, base, err)) << err;
+    ASSERT_TRUE(base.value[6]);
+    if (steep)
+      EXPECT_NEAR(*base.value[6], 5, 0.05);
+    else
+      ASSERT_TRUE(base.value[2]);
+    for (int k = 1; k <= 10; ++k) {
+      const double s = 1 + 0.004 * k;
+      Mesh stretched = plate;
+      for (Vec3& p : stretched.positions) p.x *= s;
+      std::map<std::string, Vec3> moved = marks;
+      for (auto& [name, p] : moved) p.x *= s;
+      Measurement m;
+      ASSERT_TRUE(measurePinna(stretched, moved, m, err)) << err;
+      ASSERT_TRUE(m.value[6]) << "stretch " << s;
+      EXPECT_NEAR(*m.value[6], *base.value[6] * s, 0.01) << "d7, stretch " << s << (steep ? ", steep notch" : "");
+      if (steep) continue;
+      ASSERT_TRUE(m.value[2]) << "stretch " << s;
+      EXPECT_NEAR(*m.value[2], *base.value[2] * s, 0.01) << "d3, stretch " << s;
+    }
+  }
 }
 
 TEST(Measure, JsonHasExactlyTheTenKeys) {
