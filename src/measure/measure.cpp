@@ -35,6 +35,9 @@ std::vector<P2> hull(const std::vector<P2>& p) {
 // plane fitted to all of it (so the pinna's flare does not tilt every
 // profile); NaN where nothing stands out (the canal's inside, beyond the ear).
 struct Relief {
+  // Fine enough that a steep wall moved a little moves the profiles across
+  // it a little: on a coarser grid a cell flips from the wall's top to its
+  // foot, and a width jumps by a fraction of the cell.
   double x0 = 0, z0 = 0, cell = 0.05;
   int nx = 0, nz = 0;
   std::vector<double> h;
@@ -142,8 +145,8 @@ struct Profile {
     const double to = b + 1 < v.size() ? crossing(b, level) : pos(b);
     return 0.5 * (from + to);
   }
-  // The crest or floor at sample i, at the vertex of the parabola through it
-  // and its two neighbours: a landmark between samples moves smoothly.
+  // A floor (or where a plateau begins) at sample i: the vertex of the
+  // parabola through it and its two neighbours, so it moves smoothly.
   double extremum(size_t i) const {
     if (i == 0 || i + 1 >= v.size()) return pos(i);
     const double curv = v[i - 1] - 2 * v[i] + v[i + 1];
@@ -473,4 +476,3 @@ std::string measurementJson(const Measurement& m) {
 }
 
 }  // namespace pinna
-

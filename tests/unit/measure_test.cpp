@@ -186,6 +186,16 @@ Mesh reliefPlate(double (*height)(double, double) = reliefHeight) {
   return triangulated(m);
 }
 
+// The plates' landmarks: the canal at the origin, the axis vertical, the
+// notch's sides on the antitragus and the tragus.
+std::map<std::string, Vec3> plateMarks() {
+  return {{"canal_entrance", Vec3(0, 0, 0)},
+          {"axis_top", Vec3(0, 0, 30)},
+          {"axis_bottom", Vec3(0, 0, -30)},
+          {"incisure_back", Vec3(-3, 0, -10)},
+          {"incisure_front", Vec3(4, 0, -10)}};
+}
+
 // Where walking along x = 0 (or z = zLine across) from `from` the analytic
 // profile first reaches half-way between `floor` and `top`.
 double halfWay(double from, double dir, double floor, double top, bool alongAxis, double line) {
@@ -198,11 +208,7 @@ double halfWay(double from, double dir, double floor, double top, bool alongAxis
 
 TEST(Measure, TheConchasFeaturesAreFoundWhereTheyAre) {
   Mesh plate = reliefPlate();
-  std::map<std::string, Vec3> marks = {{"canal_entrance", Vec3(0, 0, 0)},
-                                       {"axis_top", Vec3(0, 0, 30)},
-                                       {"axis_bottom", Vec3(0, 0, -30)},
-                                       {"incisure_back", Vec3(-3, 0, -10)},
-                                       {"incisure_front", Vec3(4, 0, -10)}};
+  std::map<std::string, Vec3> marks = plateMarks();
   Measurement m;
   std::string err;
   ASSERT_TRUE(measurePinna(plate, marks, m, err)) << err;
@@ -245,11 +251,7 @@ TEST(Measure, TheConchasFeaturesAreFoundWhereTheyAre) {
 // plate stretched across the axis by a few tenths of a percent at a time
 // measures d3 and d7 stretched by as much (a fit steps its params by less).
 TEST(Measure, WidthsFollowASlightStretchOfTheSurface) {
-  const std::map<std::string, Vec3> marks = {{"canal_entrance", Vec3(0, 0, 0)},
-                                             {"axis_top", Vec3(0, 0, 30)},
-                                             {"axis_bottom", Vec3(0, 0, -30)},
-                                             {"incisure_back", Vec3(-3, 0, -10)},
-                                             {"incisure_front", Vec3(4, 0, -10)}};
+  const std::map<std::string, Vec3> marks = plateMarks();
   for (bool steep : {false, true}) {
     const Mesh plate = steep ? reliefPlate(steepNotchHeight) : reliefPlate();
     std::string err;
