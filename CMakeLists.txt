@@ -49,7 +49,9 @@ find_library(GL_LIBRARY NAMES GL REQUIRED)
 find_path(STB_INCLUDE_DIR stb/stb_image_write.h REQUIRED)
 
 add_library(pinna_warnings INTERFACE)
-target_compile_options(pinna_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow=local
+# -Wshadow=local is GCC's; clang (the fuzz build) has no such option.
+target_compile_options(pinna_warnings INTERFACE -Wall -Wextra -Wpedantic
+                       $<IF:$<CXX_COMPILER_ID:GNU>,-Wshadow=local,-Wshadow>
                        $<$<BOOL:${PINNA_STRICT}>:-Werror>)
 
 # One static library per pipeline stage; dependencies point downstream.
