@@ -201,9 +201,9 @@ std::optional<Rise> riseFrom(const Profile& p, double from, double prominence = 
     bool levelled = i >= highAt + flat || (i >= lowAt + flat && p.v[i] - p.v[i - flat] < 0.3);
     if (fell || levelled || i + 1 == p.v.size()) {
       double mid = 0.5 * (p.v[lowAt] + p.v[highAt]);
-      size_t w = lowAt;
+      size_t w = lowAt + 1;  // the floor is below mid, the top at or above it
       while (w < highAt && p.v[w] < mid) ++w;
-      return Rise{w > lowAt ? p.crossing(w - 1, mid) : p.pos(w), fell ? p.crest(highAt) : p.extremum(highAt)};
+      return Rise{p.crossing(w - 1, mid), fell ? p.crest(highAt) : p.extremum(highAt)};
     }
   }
   return std::nullopt;
@@ -262,12 +262,11 @@ void measureConcha(const Mesh& mesh, double side, P2 c, double axisAngle,
         out.why[6] = "no notch found between the tragus and the antitragus";
       else {
         double level = 0.5 * (pn.v[floor] + std::min(pn.v[rimB], pn.v[rimF]));
-        size_t wb = floor, wf = floor;
+        // The floor is below the level and both rims at or above it.
+        size_t wb = floor - 1, wf = floor + 1;
         while (wb > rimB && pn.v[wb] < level) --wb;
         while (wf < rimF && pn.v[wf] < level) ++wf;
-        const double backAt = wb < floor ? pn.crossing(wb, level) : pn.pos(wb);
-        const double frontAt = wf > floor ? pn.crossing(wf - 1, level) : pn.pos(wf);
-        out.value[6] = frontAt - backAt;
+        out.value[6] = pn.crossing(wf - 1, level) - pn.crossing(wb, level);
         notchFloor = along(along(a, d, -pad), d, pn.extremum(floor));
       }
     }

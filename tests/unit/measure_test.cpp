@@ -279,6 +279,31 @@ TEST(Measure, WidthsFollowASlightStretchOfTheSurface) {
   }
 }
 
+// Heights along the axis likewise: crests and walls follow the plate
+// stretched along it, so d1, d2 and d4 grow with it.
+TEST(Measure, HeightsFollowASlightStretchOfTheSurface) {
+  const std::map<std::string, Vec3> marks = plateMarks();
+  const Mesh plate = reliefPlate();
+  std::string err;
+  Measurement base;
+  ASSERT_TRUE(measurePinna(plate, marks, base, err)) << err;
+  for (int i : {0, 1, 3}) ASSERT_TRUE(base.value[static_cast<size_t>(i)]) << kMeasureNames[static_cast<size_t>(i)];
+  for (int k = 1; k <= 10; ++k) {
+    const double s = 1 + 0.004 * k;
+    Mesh stretched = plate;
+    for (Vec3& p : stretched.positions) p.z *= s;
+    std::map<std::string, Vec3> moved = marks;
+    for (auto& [name, p] : moved) p.z *= s;
+    Measurement m;
+    ASSERT_TRUE(measurePinna(stretched, moved, m, err)) << err;
+    for (int i : {0, 1, 3}) {
+      const size_t u = static_cast<size_t>(i);
+      ASSERT_TRUE(m.value[u]) << kMeasureNames[u] << ", stretch " << s;
+      EXPECT_NEAR(*m.value[u], *base.value[u] * s, 0.01) << kMeasureNames[u] << ", stretch " << s;
+    }
+  }
+}
+
 TEST(Measure, JsonHasExactlyTheTenKeys) {
   Measurement m;
   m.value[4] = 64.2;
