@@ -247,62 +247,51 @@ TEST(Measure, TheConchasFeaturesAreFoundWhereTheyAre) {
   EXPECT_TRUE(n.value[1]);
 }
 
-// Widths follow the surface smoothly, not in steps of the sampling: the
-// plate stretched across the axis by a few tenths of a percent at a time
-// measures d3 and d7 stretched by as much (a fit steps its params by less).
-TEST(Measure, WidthsFollowASlightStretchOfTheSurface) {
+// Measured on `plate` stretched along x or z (`axis` 0 or 2) by 0.4% at a
+// time, ten times, each of `measures` grows by as much, within 0.01 mm: it
+// follows the surface smoothly, not in steps of the sampling (a fit steps
+// its params by less).
+void expectFollowsStretch(const Mesh& plate, int axis, const std::vector<size_t>& measures) {
   const std::map<std::string, Vec3> marks = plateMarks();
-  for (bool steep : {false, true}) {
-    const Mesh plate = steep ? reliefPlate(steepNotchHeight) : reliefPlate();
-    std::string err;
-    Measurement base;
-    ASSERT_TRUE(measurePinna(plate, marks, base, err)) << err;
-    ASSERT_TRUE(base.value[6]);
-    if (steep)
-      EXPECT_NEAR(*base.value[6], 5, 0.05);
-    else
-      ASSERT_TRUE(base.value[2]);
-    for (int k = 1; k <= 10; ++k) {
-      const double s = 1 + 0.004 * k;
-      Mesh stretched = plate;
-      for (Vec3& p : stretched.positions) p.x *= s;
-      std::map<std::string, Vec3> moved = marks;
-      for (auto& [name, p] : moved) p.x *= s;
-      Measurement m;
-      ASSERT_TRUE(measurePinna(stretched, moved, m, err)) << err;
-      ASSERT_TRUE(m.value[6]) << "stretch " << s;
-      EXPECT_NEAR(*m.value[6], *base.value[6] * s, 0.01) << "d7, stretch " << s << (steep ? ", steep notch" : "");
-      if (steep) continue;
-      ASSERT_TRUE(m.value[2]) << "stretch " << s;
-      EXPECT_NEAR(*m.value[2], *base.value[2] * s, 0.01) << "d3, stretch " << s;
+  std::string err;
+  Measurement base;
+  ASSERT_TRUE(measurePinna(plate, marks, base, err)) << err;
+  for (size_t i : measures) ASSERT_TRUE(base.value[i]) << kMeasureNames[i];
+  for (int k = 1; k <= 10; ++k) {
+    const double s = 1 + 0.004 * k;
+    Mesh stretched = plate;
+    for (Vec3& p : stretched.positions) p[axis] *= s;
+    std::map<std::string, Vec3> moved = marks;
+    for (auto& [name, p] : moved) p[axis] *= s;
+    Measurement m;
+    ASSERT_TRUE(measurePinna(stretched, moved, m, err)) << err;
+    for (size_t i : measures) {
+      ASSERT_TRUE(m.value[i]) << kMeasureNames[i] << ", stretch " << s;
+      EXPECT_NEAR(*m.value[i], *base.value[i] * s, 0.01) << kMeasureNames[i] << ", stretch " << s;
     }
   }
 }
 
-// Heights along the axis likewise: crests and walls follow the plate
-// stretched along it, so d1, d2 and d4 grow with it.
-TEST(Measure, HeightsFollowASlightStretchOfTheSurface) {
-  const std::map<std::string, Vec3> marks = plateMarks();
-  const Mesh plate = reliefPlate();
-  std::string err;
-  Measurement base;
-  ASSERT_TRUE(measurePinna(plate, marks, base, err)) << err;
-  for (int i : {0, 1, 3}) ASSERT_TRUE(base.value[static_cast<size_t>(i)]) << kMeasureNames[static_cast<size_t>(i)];
-  for (int k = 1; k <= 10; ++k) {
-    const double s = 1 + 0.004 * k;
-    Mesh stretched = plate;
-    for (Vec3& p : stretched.positions) p.z *= s;
-    std::map<std::string, Vec3> moved = marks;
-    for (auto& [name, p] : moved) p.z *= s;
-    Measurement m;
-    ASSERT_TRUE(measurePinna(stretched, moved, m, err)) << err;
-    for (int i : {0, 1, 3}) {
-      const size_t u = static_cast<size_t>(i);
-      ASSERT_TRUE(m.value[u]) << kMeasureNames[u] << ", stretch " << s;
-      EXPECT_NEAR(*m.value[u], *base.value[u] * s, 0.01) << kMeasureNames[u] << ", stretch " << s;
-    }
+// Widths across the axis: d3 and d7 on the concha plate, and d7 on a notch
+// whose walls are as steep as the plate's grid allows.
+TEST(Measure, WidthsFollowASlightStretchOfTheSurface) {
+  {
+    SCOPED_TRACE("concha plate");
+    expectFollowsStretch(reliefPlate(), 0, {2, 6});
   }
+  const Mesh steep = reliefPlate(steepNotchHeight);
+  Measurement m;
+  std::string err;
+  ASSERT_TRUE(measurePinna(steep, plateMarks(), m, err)) << err;
+  ASSERT_TRUE(m.value[6]);
+  EXPECT_NEAR(*m.value[6], 5, 0.05);
+  SCOPED_TRACE("steep notch");
+  expectFollowsStretch(steep, 0, {6});
 }
+
+// Heights along the axis: crests and walls follow the plate stretched along
+// it, so d1, d2 and d4 grow with it.
+TEST(Measure, HeightsFollowASlightStretchOfTheSurface) { expectFollowsStretch(reliefPlate(), 2, {0, 1, 3}); }
 
 TEST(Measure, JsonHasExactlyTheTenKeys) {
   Measurement m;
