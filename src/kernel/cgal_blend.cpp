@@ -4,6 +4,7 @@
 #include <CGAL/AABB_segment_primitive.h>
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
+#include <CGAL/Polygon_mesh_processing/bbox.h>
 #include <CGAL/Polygon_mesh_processing/fair.h>
 #include <CGAL/Polygon_mesh_processing/remesh.h>
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
@@ -147,6 +148,11 @@ BlendStatus blendSeam(Mesh& mesh, const std::vector<SeamSegment>& seam, const Bl
     return BlendStatus::TooWide;
   }
   const double edge = std::max(0.1, opts.radius / 4);
+  // Where the blend can change the surface: remeshing keeps the band's
+  // vertices on the band as it was, so inside the band's box, and fairing
+  // moves only the band's inner vertices, whose faces are added below.
+  CGAL::Bbox_3 changed;
+  for (Face f : band) changed += PMP::face_bbox(f, sm);
   try {
     SurfaceMesh before = sm;
     PMP::isotropic_remeshing(band, edge, sm, params::number_of_iterations(3));
@@ -170,13 +176,20 @@ BlendStatus blendSeam(Mesh& mesh, const std::vector<SeamSegment>& seam, const Bl
         return BlendStatus::Failed;
       }
       unfold(sm, inside);
+      for (Vertex v : inside) changed += sm.point(v).bbox();
     }
   } catch (const std::exception& e) {
     error = std::string("the blend failed: ") + e.what();
     return BlendStatus::Failed;
   }
+  // The surface outside the band is as the join made it, so a crossing the
+  // blend made has a face in the changed box: only the faces whose boxes
+  // meet it are tested against each other.
+  std::vector<Face> near_changed;
+  for (Face f : sm.faces())
+    if (CGAL::do_overlap(PMP::face_bbox(f, sm), changed)) near_changed.push_back(f);
   std::vector<std::pair<Face, Face>> crossing;
-  PMP::self_intersections(sm, std::back_inserter(crossing));
+  PMP::self_intersections(near_changed, sm, std::back_inserter(crossing));
   if (!crossing.empty()) {
     auto p = sm.point(sm.target(sm.halfedge(crossing.front().first)));
     char at[96];

@@ -14,11 +14,14 @@ namespace {
 
 // Two cylinders of radius r and length 2h crossing at right angles through
 // each other's axes, with the given caps and join.
+// A circle of radius r, as a section rule.
+const char* const kDisc =
+    "rule disc(r) = section {\n start (r, 0)\n curve (r, 0.5523 * r), (0.5523 * r, r), (0, r)\n"
+    " smooth (-r, 0.5523 * r), (-r, 0)\n smooth (-0.5523 * r, -r), (0, -r)\n smooth (r, -0.5523 * r), (r, 0)\n}\n";
+
 std::string crossing(double r, double h, const std::string& cap, const std::string& exportExpr) {
   std::ostringstream s;
-  s << "rule disc(r) = section {\n start (r, 0)\n curve (r, 0.5523 * r), (0.5523 * r, r), (0, r)\n"
-       " smooth (-r, 0.5523 * r), (-r, 0)\n smooth (-0.5523 * r, -r), (0, -r)\n smooth (r, -0.5523 * r), (r, 0)\n}\n"
-    << "path xa {\n start (" << -h << ", 0, 0)\n line (" << h << ", 0, 0)\n}\n"
+  s << kDisc << "path xa {\n start (" << -h << ", 0, 0)\n line (" << h << ", 0, 0)\n}\n"
     << "path za {\n start (0, 0, " << -h << ")\n line (0, 0, " << h << ")\n}\n"
     << "part a = sweep xa {\n samples 128\n between 40\n up (0, 0, 1)\n cap " << cap << "\n key 0 disc(" << r
     << ")\n key 1 disc(" << r << ")\n}\n"
@@ -280,6 +283,33 @@ TEST(Join, TooLargeARadiusIsADiagnosticAtTheBlend) {
   EXPECT_TRUE(out.empty());
   ASSERT_TRUE(d.hasErrors());
   EXPECT_NE(d.all()[0].message.find("cannot blend with radius 40 mm"), std::string::npos) << d.formatBrief();
+  EXPECT_EQ(d.all()[0].hint, "use a smaller radius");
+}
+
+TEST(Join, ABlendThatFoldsOverTheEdgeOfAThinPlateIsADiagnostic) {
+  // A rod of radius 4 through a plate 0.8 mm thick and 9 mm in radius: a
+  // band 5 mm wide reaches round the plate's rim, and faired from both faces
+  // the rim crosses itself. A band 3 mm wide stays clear of the rim.
+  auto src = [](double radius) {
+    std::ostringstream s;
+    s << kDisc << "path xa {\n start (-12, 0, 0)\n line (12, 0, 0)\n}\n"
+      << "path ya {\n start (0, -0.4, 0)\n line (0, 0.4, 0)\n}\n"
+      << "part a = sweep xa {\n samples 64\n between 20\n up (0, 0, 1)\n cap flat\n key 0 disc(4)\n key 1 disc(4)\n}\n"
+      << "part b = sweep ya {\n samples 128\n between 1\n up (0, 0, 1)\n cap flat\n key 0 disc(9)\n key 1 disc(9)\n}\n"
+      << "export blend(a, b, radius: " << radius << " mm)\n";
+    return s.str();
+  };
+  Diagnostics ok;
+  std::vector<ExportNode> narrow = build(src(3), ok);
+  ASSERT_EQ(narrow.size(), 1u) << ok.formatBrief();
+  EXPECT_FALSE(selfIntersects(narrow[0].mesh));
+  Diagnostics d;
+  std::vector<ExportNode> wide = build(src(5), d);
+  EXPECT_TRUE(wide.empty());
+  ASSERT_TRUE(d.hasErrors());
+  EXPECT_NE(d.all()[0].message.find("cannot blend with radius 5 mm: the rounded band folds over itself near"),
+            std::string::npos)
+      << d.formatBrief();
   EXPECT_EQ(d.all()[0].hint, "use a smaller radius");
 }
 
