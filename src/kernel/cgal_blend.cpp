@@ -33,11 +33,18 @@ using FacePrimitive = CGAL::AABB_face_graph_triangle_primitive<SurfaceMesh>;
 using FaceTree = CGAL::AABB_tree<CGAL::AABB_traits<K, FacePrimitive>>;
 
 // Faces made by remeshing have no part yet: give each the part of the
-// nearest face of the surface as it was before.
-void restoreParts(SurfaceMesh& sm, const SurfaceMesh& before) {
+// nearest face of the surface as it was before. Remeshing keeps its faces on
+// the band (`band`, faces of `before`), so the nearest is a face of the band
+// or one touching it.
+void restoreParts(SurfaceMesh& sm, const SurfaceMesh& before, const std::vector<Face>& band) {
   auto part = sm.property_map<Face, int32_t>("f:part").first;
   auto oldPart = before.property_map<Face, int32_t>("f:part").first;
-  FaceTree tree(faces(before).first, faces(before).second, before);
+  std::set<Face> near(band.begin(), band.end());
+  for (Face f : band)
+    for (Vertex v : CGAL::vertices_around_face(before.halfedge(f), before))
+      for (Face g : CGAL::faces_around_target(before.halfedge(v), before))
+        if (g != SurfaceMesh::null_face()) near.insert(g);
+  FaceTree tree(near.begin(), near.end(), before);
   tree.accelerate_distance_queries();
   for (Face f : sm.faces()) {
     if (part[f] >= 0) continue;
@@ -157,7 +164,7 @@ BlendStatus blendSeam(Mesh& mesh, const std::vector<SeamSegment>& seam, const Bl
     SurfaceMesh before = sm;
     PMP::isotropic_remeshing(band, edge, sm, params::number_of_iterations(3));
     sm.collect_garbage();
-    restoreParts(sm, before);
+    restoreParts(sm, before, band);
     if (opts.fair) {
       // Fair the vertices strictly inside the band; its rim stays fixed, so the
       // surface outside the band does not move and meets the fillet tangentially.
