@@ -17,6 +17,7 @@
 #include "pinna/export.hpp"
 #include "pinna/grammar.hpp"
 #include "pinna/kernel.hpp"
+#include "pinna/mesh.hpp"
 #include "pinna/smooth.hpp"
 #include "pinna/sweep.hpp"
 
@@ -44,18 +45,27 @@ struct Ear {
   std::string text = readFile(kEar);
   Scene scene = evaluate(kEar);
   std::vector<PartMesh> parts;
-  std::vector<const Mesh*> pinnaInputs;  // the parts of `pinna = blend(...)`
+  std::vector<Mesh> posed;               // the parts of `pinna = blend(...)`, posed
+  std::vector<const Mesh*> pinnaInputs;  // as the build passes them to its join
   Mesh united;                           // their union
   std::vector<SeamSegment> seam;
   Mesh preview, final;                   // the whole build at each quality
   Ear() {
     Diagnostics d;
     parts = sweepAll(scene, SweepOptions{}, d);
+    // Each input is a sweep, or transforms of one (pinna_frame(...)).
     for (const Solid& s : scene.solids)
       if (s.name == "pinna")
-        for (int in : s.inputs)
+        for (int in : s.inputs) {
+          Mat4 pose(1.0);
+          while (scene.solids[static_cast<size_t>(in)].kind == Solid::Kind::Transform) {
+            pose = pose * scene.solids[static_cast<size_t>(in)].matrix;
+            in = scene.solids[static_cast<size_t>(in)].inputs[0];
+          }
           for (const PartMesh& p : parts)
-            if (p.solid == in) pinnaInputs.push_back(&p.mesh);
+            if (p.solid == in) posed.push_back(transformed(p.mesh, pose));
+        }
+    for (const Mesh& m : posed) pinnaInputs.push_back(&m);
     JoinResult jr;
     joinSolids(false, pinnaInputs, united, seam, jr, std::vector<bool>(pinnaInputs.size(), true));
     BuildOptions bo;
@@ -94,6 +104,7 @@ void BM_Sweep(benchmark::State& st) {
 BENCHMARK(BM_Sweep)->Unit(benchmark::kMillisecond);
 
 void BM_Union(benchmark::State& st) {
+  if (ear().pinnaInputs.size() < 2) return st.SkipWithError("models/ear.ear has no 'pinna' join of swept parts");
   for (auto _ : st) {
     Mesh out;
     std::vector<SeamSegment> seam;
@@ -107,6 +118,7 @@ void BM_Union(benchmark::State& st) {
 BENCHMARK(BM_Union)->Unit(benchmark::kMillisecond);
 
 void BM_Blend(benchmark::State& st) {
+  if (ear().seam.empty()) return st.SkipWithError("the union of the ear's 'pinna' parts has no seam");
   BlendOptions bo;
   bo.radius = 2.5;
   for (auto _ : st) {

@@ -157,7 +157,7 @@ BlendStatus blendSeam(Mesh& mesh, const std::vector<SeamSegment>& seam, const Bl
   const double edge = std::max(0.1, opts.radius / 4);
   // Where the blend can change the surface: remeshing keeps the band's
   // vertices on the band as it was, so inside the band's box, and fairing
-  // moves only the band's inner vertices, whose faces are added below.
+  // moves only the band's inner vertices, whose new places are added below.
   CGAL::Bbox_3 changed;
   for (Face f : band) changed += PMP::face_bbox(f, sm);
   try {
@@ -192,11 +192,11 @@ BlendStatus blendSeam(Mesh& mesh, const std::vector<SeamSegment>& seam, const Bl
   // The surface outside the band is as the join made it, so a crossing the
   // blend made has a face in the changed box: only the faces whose boxes
   // meet it are tested against each other.
-  std::vector<Face> near_changed;
+  std::vector<Face> nearChanged;
   for (Face f : sm.faces())
-    if (CGAL::do_overlap(PMP::face_bbox(f, sm), changed)) near_changed.push_back(f);
+    if (CGAL::do_overlap(PMP::face_bbox(f, sm), changed)) nearChanged.push_back(f);
   std::vector<std::pair<Face, Face>> crossing;
-  PMP::self_intersections(near_changed, sm, std::back_inserter(crossing));
+  PMP::self_intersections(nearChanged, sm, std::back_inserter(crossing));
   if (!crossing.empty()) {
     auto p = sm.point(sm.target(sm.halfedge(crossing.front().first)));
     char at[96];
