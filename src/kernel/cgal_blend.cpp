@@ -34,8 +34,10 @@ using FaceTree = CGAL::AABB_tree<CGAL::AABB_traits<K, FacePrimitive>>;
 
 // Faces made by remeshing have no part yet: give each the part of the
 // nearest face of the surface as it was before. Remeshing keeps its faces on
-// the band (`band`, faces of `before`), so the nearest is a face of the band
-// or one touching it.
+// the band (`band`, faces of `before`), so the nearest is looked for among
+// the band and the faces touching it; for every remeshed face of the shipped
+// models that is the face the whole surface gives. A tie on the band's rim
+// could go either way.
 void restoreParts(SurfaceMesh& sm, const SurfaceMesh& before, const std::vector<Face>& band) {
   auto part = sm.property_map<Face, int32_t>("f:part").first;
   auto oldPart = before.property_map<Face, int32_t>("f:part").first;
