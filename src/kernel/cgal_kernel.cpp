@@ -155,6 +155,55 @@ struct ExactSolid {
   kernel::ExactSurfaceMesh sm;
 };
 
+namespace {
+
+// A copy of `m` with its vertices in the order of their exact positions and
+// its faces in the order of their vertices (each from its smallest), the
+// faces' parts kept. CGAL's corefinement leaves its result in an order that
+// can depend on where its boxes were allocated, and the next join
+// triangulates differently, not only in another order, when its input comes
+// in another order: a join that hands on this copy hands on the same input
+// whatever that order was.
+kernel::ExactSurfaceMesh canonicalExact(const kernel::ExactSurfaceMesh& m) {
+  using SM = kernel::ExactSurfaceMesh;
+  std::vector<SM::Vertex_index> vs(m.vertices().begin(), m.vertices().end());
+  std::stable_sort(vs.begin(), vs.end(), [&](SM::Vertex_index a, SM::Vertex_index b) {
+    return CGAL::compare_xyz(m.point(a), m.point(b)) == CGAL::SMALLER;
+  });
+  std::vector<uint32_t> newIndex(m.num_vertices(), 0);
+  for (size_t i = 0; i < vs.size(); ++i) newIndex[vs[i]] = static_cast<uint32_t>(i);
+  auto part = m.property_map<SM::Face_index, int32_t>("f:part");
+  struct Face {
+    std::vector<uint32_t> v;
+    int32_t part;
+  };
+  std::vector<Face> faces;
+  faces.reserve(m.number_of_faces());
+  for (SM::Face_index f : m.faces()) {
+    Face face{{}, part.second ? part.first[f] : 0};
+    for (SM::Vertex_index v : CGAL::vertices_around_face(m.halfedge(f), m)) face.v.push_back(newIndex[v]);
+    std::rotate(face.v.begin(), std::min_element(face.v.begin(), face.v.end()), face.v.end());
+    faces.push_back(std::move(face));
+  }
+  std::stable_sort(faces.begin(), faces.end(), [](const Face& a, const Face& b) {
+    return a.v != b.v ? a.v < b.v : a.part < b.part;
+  });
+  SM c;
+  c.reserve(static_cast<SM::size_type>(vs.size()), static_cast<SM::size_type>(m.number_of_edges()),
+            static_cast<SM::size_type>(faces.size()));
+  for (SM::Vertex_index v : vs) c.add_vertex(m.point(v));
+  auto cpart = c.add_property_map<SM::Face_index, int32_t>("f:part", 0).first;
+  std::vector<SM::Vertex_index> cycle;
+  for (const Face& f : faces) {
+    cycle.clear();
+    for (uint32_t i : f.v) cycle.push_back(SM::Vertex_index(i));
+    cpart[c.add_face(cycle)] = f.part;
+  }
+  return c;
+}
+
+}  // namespace
+
 // Booleans run with exact constructions, folded without rounding between
 // steps: a chain of unions rounded to doubles after every step left crossing
 // slivers at triple junctions.
@@ -245,6 +294,7 @@ bool joinSolids(bool difference, const std::vector<const Mesh*>& inputs, Mesh& o
     names.insert(names.end(), inputs[i]->partNames.begin(), inputs[i]->partNames.end());
     acc = std::move(mo);
   }
+  acc = canonicalExact(acc);
   kernel::fromSurfaceMesh(acc, out);
   out.partNames = names;
   result.exact = std::make_shared<const ExactSolid>(ExactSolid{std::move(acc)});
