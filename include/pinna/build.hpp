@@ -32,6 +32,10 @@ struct BuildOptions {
 /// Milliseconds spent in each stage, summed over the solids.
 struct BuildTimings {
   double sweep = 0, check = 0, unite = 0, blend = 0, smooth = 0;
+  BuildTimings& operator+=(const BuildTimings& o) {
+    sweep += o.sweep, check += o.check, unite += o.unite, blend += o.blend, smooth += o.smooth;
+    return *this;
+  }
 };
 
 std::vector<ExportNode> buildScene(const Scene& scene, const BuildOptions& opts, Diagnostics& diags,

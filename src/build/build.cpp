@@ -47,6 +47,12 @@ class Builder {
     for (int r : roots) ++uses_[static_cast<size_t>(r)];
   }
 
+  /// A builder for one input of a join that `parent` builds side by side
+  /// with its other inputs: it reads the parent's sweeps and memo (which do
+  /// not change meanwhile) and keeps its own diagnostics, timings and memo.
+  Builder(const Builder& parent, Diagnostics& d, BuildTimings& t)
+      : scene_(parent.scene_), opts_(parent.opts_), diags_(d), t_(t), uses_(parent.uses_), parent_(&parent) {}
+
   /// Sweeps every sweep the roots use, on the build's threads, before the
   /// joins need them. False (after reporting) if any failed.
   bool sweepAllUsed(const std::vector<int>& roots) {
@@ -96,9 +102,8 @@ class Builder {
   }
 
   bool build(int index, Built& out) {
-    auto it = memo_.find(index);
-    if (it != memo_.end()) {
-      out = it->second;
+    if (const Built* done = memoized(index)) {
+      out = *done;
       return true;
     }
     const Solid& s = scene_.solids[index];
@@ -164,8 +169,9 @@ class Builder {
   bool buildSolid(const Solid& s, int index, Built& out) {
     switch (s.kind) {
       case Solid::Kind::Sweep: {
-        auto it = swept_.find(index);
-        if (it == swept_.end()) return false;  // its failure was reported
+        const std::map<int, Built>& swept = root().swept_;
+        auto it = swept.find(index);
+        if (it == swept.end()) return false;  // its failure was reported
         out = it->second;
         return true;
       }
@@ -244,10 +250,63 @@ class Builder {
     return false;
   }
 
+  const Builder& root() const { return parent_ ? parent_->root() : *this; }
+
+  const Built* memoized(int index) const {
+    auto it = memo_.find(index);
+    if (it != memo_.end()) return &it->second;
+    return parent_ ? parent_->memoized(index) : nullptr;
+  }
+
+  // Whether building `index` runs a join (its own or one under it).
+  bool joinsBelow(int index) const {
+    const Solid& s = scene_.solids[static_cast<size_t>(index)];
+    switch (s.kind) {
+      case Solid::Kind::Sweep: return false;
+      case Solid::Kind::Transform:
+      case Solid::Kind::Smooth: return joinsBelow(s.inputs[0]);
+      default: return true;
+    }
+  }
+
+  // Builds a join's inputs: side by side on the build's threads when two or
+  // more of them run joins not built yet, each into its own diagnostics and
+  // timings, which are then taken in input order up to the first failure:
+  // what a build in input order would have reported, and the same meshes.
+  bool buildInputs(const Solid& s, std::vector<Built>& inputs) {
+    const size_t n = s.inputs.size();
+    size_t joins = 0;
+    for (int in : s.inputs) joins += !memoized(in) && joinsBelow(in);
+    if (threads_ < 2 || joins < 2) {
+      for (size_t i = 0; i < n; ++i)
+        if (!build(s.inputs[i], inputs[i])) return false;
+      return true;
+    }
+    std::vector<Diagnostics> said(n);
+    std::vector<BuildTimings> times(n);
+    std::vector<std::unique_ptr<Builder>> each;
+    for (size_t i = 0; i < n; ++i) each.push_back(std::make_unique<Builder>(*this, said[i], times[i]));
+    std::vector<char> ok(n, 0);
+    parallelFor(n, threads_, [&](size_t i) {
+      try {
+        ok[i] = each[i]->build(s.inputs[i], inputs[i]);
+      } catch (const std::bad_alloc&) {
+        each[i]->internal(scene_.solids[static_cast<size_t>(s.inputs[i])], "out of memory while building this part");
+      }
+    });
+    bool all = true;
+    for (size_t i = 0; i < n && all; ++i) {
+      diags_.append(said[i]);
+      t_ += times[i];
+      all = ok[i];
+    }
+    for (auto& b : each) memo_.insert(std::make_move_iterator(b->memo_.begin()), std::make_move_iterator(b->memo_.end()));
+    return all;
+  }
+
   bool join(const Solid& s, Built& out) {
     std::vector<Built> inputs(s.inputs.size());
-    for (size_t i = 0; i < s.inputs.size(); ++i)
-      if (!build(s.inputs[i], inputs[i])) return false;
+    if (!buildInputs(s, inputs)) return false;
     if (!checkInputs(s, inputs)) return false;
     // Fold the inputs into one solid; every input must touch what is joined so far.
     bool cut = s.kind == Solid::Kind::Difference;
@@ -335,7 +394,8 @@ class Builder {
   int threads_ = 1;
   std::vector<int> uses_;  // how many joins, transforms and exports use each solid
   std::map<int, Built> memo_;
-  std::map<int, Built> swept_;  // every used sweep, made up front
+  std::map<int, Built> swept_;  // every used sweep, made up front (by the root builder)
+  const Builder* parent_ = nullptr;
 };
 
 }  // namespace

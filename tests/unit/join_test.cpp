@@ -237,6 +237,43 @@ TEST(Join, BlendLeavesTheSurfaceOutsideItsBandUntouched) {
   EXPECT_GT(outside, 1000u);
 }
 
+TEST(Join, InputsBuiltSideBySideGiveWhatABuildInInputOrderGives) {
+  // A join of two joins builds them on two threads. Each case is built on
+  // one thread and on two: the same meshes, or the same diagnostics (only
+  // the first failing input's, as a build in input order stops there).
+  auto run = [](const std::string& joins, int threads, Diagnostics& d) {
+    std::string src = std::string(kDisc) +
+                      "path xa {\n start (-12, 0, 0)\n line (12, 0, 0)\n}\n"
+                      "path za {\n start (0, 0, -12)\n line (0, 0, 12)\n}\n"
+                      "part a = sweep xa {\n samples 24\n between 4\n up (0, 0, 1)\n key 0 disc(4)\n key 1 disc(4)\n}\n"
+                      "part b = sweep za {\n samples 24\n between 4\n up (0, 1, 0)\n key 0 disc(4)\n key 1 disc(4)\n}\n"
+                      "part a2 = translate(a, (0, 6, 0))\npart b2 = translate(b, (0, 6, 0))\n"
+                      "part far = translate(b, (40, 0, 0))\npart far2 = translate(b, (0, 0, 80))\n"
+                      "export " + joins + "\n";
+    Scene s = test::evalString(src, d);
+    EXPECT_FALSE(d.hasErrors()) << d.formatBrief();
+    BuildOptions o;
+    o.quality = Quality::Preview;
+    o.threads = threads;
+    return buildScene(s, o, d);
+  };
+  for (const char* joins : {"difference(union(a, b), union(a2, b2))", "union(union(a, b), union(a2, b2, a))"}) {
+    Diagnostics d1, d2;
+    std::vector<ExportNode> one = run(joins, 1, d1), two = run(joins, 2, d2);
+    ASSERT_EQ(one.size(), 1u) << joins << d1.formatBrief();
+    ASSERT_EQ(two.size(), 1u) << joins << d2.formatBrief();
+    EXPECT_EQ(one[0].mesh.positions, two[0].mesh.positions) << joins;
+    EXPECT_EQ(one[0].mesh.faceVerts, two[0].mesh.faceVerts) << joins;
+  }
+  for (const char* joins : {"union(union(a, far), union(a2, far2))", "union(union(a, b), union(a2, far2))"}) {
+    Diagnostics d1, d2;
+    EXPECT_TRUE(run(joins, 1, d1).empty()) << joins;
+    EXPECT_TRUE(run(joins, 2, d2).empty()) << joins;
+    ASSERT_EQ(d1.all().size(), 1u) << joins << d1.formatBrief();
+    EXPECT_EQ(d1.formatBrief(), d2.formatBrief()) << joins;
+  }
+}
+
 TEST(Join, PartsThatDoNotTouchAreAnError) {
   std::string src = crossing(4, 12, "round", "x") +
                     "part far = translate(b, (40, 0, 0))\nexport union(a, far)\n";
