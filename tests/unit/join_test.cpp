@@ -14,14 +14,9 @@ namespace {
 
 // Two cylinders of radius r and length 2h crossing at right angles through
 // each other's axes, with the given caps and join.
-// A circle of radius r, as a section rule.
-const char* const kDisc =
-    "rule disc(r) = section {\n start (r, 0)\n curve (r, 0.5523 * r), (0.5523 * r, r), (0, r)\n"
-    " smooth (-r, 0.5523 * r), (-r, 0)\n smooth (-0.5523 * r, -r), (0, -r)\n smooth (r, -0.5523 * r), (r, 0)\n}\n";
-
 std::string crossing(double r, double h, const std::string& cap, const std::string& exportExpr) {
   std::ostringstream s;
-  s << kDisc << "path xa {\n start (" << -h << ", 0, 0)\n line (" << h << ", 0, 0)\n}\n"
+  s << test::kDisc << "path xa {\n start (" << -h << ", 0, 0)\n line (" << h << ", 0, 0)\n}\n"
     << "path za {\n start (0, 0, " << -h << ")\n line (0, 0, " << h << ")\n}\n"
     << "part a = sweep xa {\n samples 128\n between 40\n up (0, 0, 1)\n cap " << cap << "\n key 0 disc(" << r
     << ")\n key 1 disc(" << r << ")\n}\n"
@@ -242,7 +237,7 @@ TEST(Join, InputsBuiltSideBySideGiveWhatABuildInInputOrderGives) {
   // one thread and on two: the same meshes, or the same diagnostics (only
   // the first failing input's, as a build in input order stops there).
   auto run = [](const std::string& joins, int threads, Diagnostics& d) {
-    std::string src = std::string(kDisc) +
+    std::string src = std::string(test::kDisc) +
                       "path xa {\n start (-12, 0, 0)\n line (12, 0, 0)\n}\n"
                       "path za {\n start (0, 0, -12)\n line (0, 0, 12)\n}\n"
                       "part a = sweep xa {\n samples 24\n between 4\n up (0, 0, 1)\n key 0 disc(4)\n key 1 disc(4)\n}\n"
@@ -329,7 +324,7 @@ TEST(Join, ABlendThatFoldsOverTheEdgeOfAThinPlateIsADiagnostic) {
   // the rim crosses itself. A band 3 mm wide stays clear of the rim.
   auto src = [](double radius) {
     std::ostringstream s;
-    s << kDisc << "path xa {\n start (-12, 0, 0)\n line (12, 0, 0)\n}\n"
+    s << test::kDisc << "path xa {\n start (-12, 0, 0)\n line (12, 0, 0)\n}\n"
       << "path ya {\n start (0, -0.4, 0)\n line (0, 0.4, 0)\n}\n"
       << "part a = sweep xa {\n samples 64\n between 20\n up (0, 0, 1)\n cap flat\n key 0 disc(4)\n key 1 disc(4)\n}\n"
       << "part b = sweep ya {\n samples 128\n between 1\n up (0, 0, 1)\n cap flat\n key 0 disc(9)\n key 1 disc(9)\n}\n"

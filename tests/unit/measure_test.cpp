@@ -375,6 +375,60 @@ TEST(Fit, AskedValuesThatDoNotBuildStartTheFitTowardTheScriptsOwn) {
   ASSERT_TRUE(r.measured.value[4]);
 }
 
+TEST(Fit, AFinalBuildThatFailsAtTheFittedValuesIsWalkedTowardTheScriptsOwn) {
+  // A rod of radius 4 mm through a plate 0.8 mm thick and d5 across, blended
+  // 5 mm wide. A preview does not blend, so every plate builds and measures
+  // d5; at final quality the band covers nearly all of a plate under 18 mm,
+  // and that blend is refused. Asked for 16 mm, the preview steps reach it,
+  // and the final builds must walk the param back toward the script's 30 mm.
+  const std::string src = std::string("param d5 = 30 mm\n") + test::kDisc +
+                          "path through {\n start (0, -12 mm, 0)\n line (0, 0, 0)\n}\n"
+                          "path thick {\n start (0, -6.4 mm, 0)\n line (0, -5.6 mm, 0)\n}\n"
+                          "part rod = sweep through {\n samples 24\n between 4\n up (0, 0, 1)\n cap flat\n"
+                          " key 0 disc(4 mm)\n key 1 disc(4 mm)\n}\n"
+                          "part plate = sweep thick {\n samples 128\n between 1\n up (0, 0, 1)\n cap flat\n"
+                          " key 0 disc(d5 / 2)\n key 1 disc(d5 / 2)\n}\n"
+                          "export blend(rod, plate, radius: 5 mm)\n";
+  fs::path file = fs::path(PINNA_BUILD_DIR) / "test-out" / "fit-final-homeward.ear";
+  fs::create_directories(file.parent_path());
+  std::ofstream(file) << src;
+  auto buildAt = [&](const std::string& d5, Quality q, Diagnostics& d) {
+    EvalOptions asked;
+    asked.defines = {{"d5", d5}};
+    Scene s = evaluateFile(file.string(), asked, d);
+    EXPECT_FALSE(d.hasErrors()) << d.formatBrief();
+    BuildOptions bo;
+    bo.quality = q;
+    return buildScene(s, bo, d);
+  };
+  {
+    Diagnostics preview, final;
+    EXPECT_EQ(buildAt("16 mm", Quality::Preview, preview).size(), 1u) << preview.formatBrief();
+    EXPECT_TRUE(buildAt("16 mm", Quality::Final, final).empty());
+    ASSERT_TRUE(final.hasErrors()) << "the asked plate should not blend at final quality";
+    EXPECT_NE(final.all()[0].message.find("the band within the radius covers"), std::string::npos)
+        << final.formatBrief();
+  }
+  FitOptions fo;
+  fo.quality = Quality::Final;
+  Diagnostics d;
+  FitResult r;
+  ASSERT_TRUE(fitToMeasures(file.string(), EvalOptions{}, {{4, 16.0}}, fo, r, d)) << d.formatBrief();
+  EXPECT_FALSE(d.hasErrors()) << d.formatBrief();
+  EXPECT_EQ(r.homeward, 0.5);  // 16 mm and the fit's own steps near it failed; 23 mm built
+  EXPECT_FALSE(r.converged);
+  EXPECT_GE(r.finalBuilds, 2);
+  ASSERT_EQ(r.defines.size(), 1u);
+  const double param = std::stod(r.defines[0].value);
+  EXPECT_GE(param, 17.0);
+  EXPECT_LE(param, 23.0 + 1e-9);  // from halfway home, polished back toward 16
+  ASSERT_TRUE(r.measured.value[4]);
+  EXPECT_NEAR(*r.measured.value[4], param, 0.01 * param);
+  // The params it hands out build at final quality.
+  Diagnostics again;
+  EXPECT_EQ(buildAt(r.defines[0].value, Quality::Final, again).size(), 1u) << again.formatBrief();
+}
+
 TEST(Fit, TargetsFromTheCommandLineAreTheOverriddenMeasureParams) {
   Diagnostics d;
   std::string src = "param d5 = 64 mm\nparam theta1 = 20 deg\nparam width = 3 mm\n";

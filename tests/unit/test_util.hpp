@@ -59,6 +59,11 @@ inline void expectError(const std::string& src, const std::string& loc, const st
   EXPECT_NE(d.message.find(text), std::string::npos) << diags.formatBrief();
 }
 
+/// `disc(r)`: a circle of radius r as four Bezier quarters.
+inline const char* const kDisc =
+    "rule disc(r) = section {\n start (r, 0)\n curve (r, 0.5523 * r), (0.5523 * r, r), (0, r)\n"
+    " smooth (-r, 0.5523 * r), (-r, 0)\n smooth (-0.5523 * r, -r), (0, -r)\n smooth (r, -0.5523 * r), (r, 0)\n}\n";
+
 /// A small valid scene prefix: a path `p` with 2 segments and a section `s`.
 inline const char* kPrefix = R"(path p {
   start (0, 0, 0)
