@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <list>
+#include <stdexcept>
 
 #include "pinna/fault.hpp"
 #include "pinna/kernel.hpp"
@@ -197,7 +198,11 @@ kernel::ExactSurfaceMesh canonicalExact(const kernel::ExactSurfaceMesh& m) {
   for (const Face& f : faces) {
     cycle.clear();
     for (uint32_t i : f.v) cycle.push_back(SM::Vertex_index(i));
-    cpart[c.add_face(cycle)] = f.part;
+    SM::Face_index nf = c.add_face(cycle);
+    // The same faces of a valid mesh, so this cannot happen; if it does, the
+    // join's stage reports it as pinna's fault.
+    if (nf == SM::null_face()) throw std::logic_error("a joined face could not be copied in canonical order");
+    cpart[nf] = f.part;
   }
   return c;
 }
