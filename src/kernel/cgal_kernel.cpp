@@ -163,8 +163,9 @@ namespace {
 // faces' parts kept. CGAL's corefinement leaves its result in an order that
 // can depend on where its boxes were allocated, and the next join
 // triangulates differently, not only in another order, when its input comes
-// in another order: a join that hands on this copy hands on the same input
-// whatever that order was.
+// in another order: a join that takes its exact inputs through this copy
+// takes the same input whatever that order was. (Made where an exact result
+// is used, not where it is made: most are never used again.)
 kernel::ExactSurfaceMesh canonicalExact(const kernel::ExactSurfaceMesh& m) {
   using SM = kernel::ExactSurfaceMesh;
   std::vector<SM::Vertex_index> vs(m.vertices().begin(), m.vertices().end());
@@ -227,7 +228,7 @@ bool joinSolids(bool difference, const std::vector<const Mesh*>& inputs, Mesh& o
   auto exactOf = [&](size_t k) { return k < exact.size() ? exact[k] : nullptr; };
   auto load = [&](size_t k, SM& sm) {
     if (const ExactSolid* e = exactOf(k)) {
-      sm = e->sm;
+      sm = canonicalExact(e->sm);
       return true;
     }
     return kernel::toSurfaceMesh(*inputs[k], sm);
@@ -299,7 +300,6 @@ bool joinSolids(bool difference, const std::vector<const Mesh*>& inputs, Mesh& o
     names.insert(names.end(), inputs[i]->partNames.begin(), inputs[i]->partNames.end());
     acc = std::move(mo);
   }
-  acc = canonicalExact(acc);
   kernel::fromSurfaceMesh(acc, out);
   out.partNames = names;
   result.exact = std::make_shared<const ExactSolid>(ExactSolid{std::move(acc)});
