@@ -7,6 +7,7 @@
 #include "pinna/kernel.hpp"
 #include "pinna/smooth.hpp"
 #include "pinna/sweep.hpp"
+#include "../support/process.hpp"
 #include "test_util.hpp"
 
 namespace pinna {
@@ -435,6 +436,33 @@ TEST(Join, CreaseArgumentsAreChecked) {
   test::expectError(two + "part c = union(a, b, crease: 2 mm)\n", "18:30", "plain number");
   test::expectError(two + "part c = difference(a, b, radius: 1 mm, crease: 2)\n", "18:49", "both rounded and creased");
   test::expectError(two + "part c = blend(a, b, radius: 1 mm, crease: 2)\n", "18:36", "no argument named 'crease'");
+}
+
+// The bound on creases: built at final quality, the default ear's largest
+// dihedral angle is at most 25 degrees and its 99.9th percentile at most 10
+// (it asks for no creases); the plain unions and cuts it starts from, at
+// preview, are far above both.
+TEST(Build, TheDefaultEarHasNoCreases) {
+  // Under the sanitizers the build takes minutes and checks nothing about
+  // memory that Models/ShippedModel.BuildsToAValidWatertightFile/ear does not.
+  if (test::kSanitized) GTEST_SKIP() << "the figures are checked by the plain suite";
+  auto buildAt = [](Quality q) {
+    Diagnostics d;
+    Scene s = evaluateFile(std::string(PINNA_SOURCE_DIR) + "/models/ear.ear", EvalOptions{}, d);
+    BuildOptions bo;
+    bo.quality = q;
+    std::vector<ExportNode> nodes = buildScene(s, bo, d);
+    EXPECT_FALSE(d.hasErrors()) << d.formatBrief();
+    return nodes.size() == 1 ? nodes[0].mesh : Mesh{};
+  };
+  Mesh fin = buildAt(Quality::Final), pre = buildAt(Quality::Preview);
+  ASSERT_TRUE(meshStats(fin).closed());
+  DihedralStats f = dihedralStats(fin), p = dihedralStats(pre);
+  EXPECT_EQ(f.creaseEdges, 0u);
+  EXPECT_LE(f.max, 25);
+  EXPECT_LE(f.p999, 10);
+  EXPECT_GT(p.max, 90);
+  EXPECT_GT(p.p999, 90);
 }
 
 TEST(Build, TheLeftEarIsTheMirroredRightEar) {
