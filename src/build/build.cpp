@@ -8,6 +8,10 @@
 #include <memory>
 #include <new>
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 #include "pinna/fault.hpp"
 #include "pinna/kernel.hpp"
 #include "pinna/parallel.hpp"
@@ -194,6 +198,12 @@ class Builder {
                 "use a lower level");
           return false;
         }
+        // The joins' exact arithmetic is done with; what it freed goes back to
+        // the system before the refiner, the largest allocation of a build.
+        out.exact.reset();
+#if defined(__GLIBC__)
+        malloc_trim(0);
+#endif
         Mesh smoothed;
         std::string err;
         bool ok = stage(s, "smooth", t_.smooth, [&] {
