@@ -216,7 +216,6 @@ class Builder {
         });
         if (!ok) return false;
         out.mesh = std::move(smoothed);
-        out.exact.reset();
         return true;
       }
     }

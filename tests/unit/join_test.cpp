@@ -438,6 +438,19 @@ TEST(Join, CreaseArgumentsAreChecked) {
   test::expectError(two + "part c = blend(a, b, radius: 1 mm, crease: 2)\n", "18:36", "no argument named 'crease'");
 }
 
+// A shipped model (a path under models/) built through the library: its one
+// exported mesh, or an empty one when it did not build.
+Mesh buildModel(const std::string& name, Quality q = Quality::Final) {
+  Diagnostics d;
+  Scene s = evaluateFile(std::string(PINNA_SOURCE_DIR) + "/models/" + name, EvalOptions{}, d);
+  BuildOptions bo;
+  bo.quality = q;
+  std::vector<ExportNode> nodes = buildScene(s, bo, d);
+  EXPECT_FALSE(d.hasErrors()) << name << "\n" << d.formatBrief();
+  EXPECT_EQ(nodes.size(), 1u) << name;
+  return nodes.size() == 1 ? nodes[0].mesh : Mesh{};
+}
+
 // The bound on creases: built at final quality, the default ear's largest
 // dihedral angle is at most 25 degrees and its 99.9th percentile at most 10
 // (it asks for no creases); the plain unions and cuts it starts from, at
@@ -446,16 +459,7 @@ TEST(Build, TheDefaultEarHasNoCreases) {
   // Under the sanitizers the build takes minutes and checks nothing about
   // memory that Models/ShippedModel.BuildsToAValidWatertightFile/ear does not.
   if (test::kSanitized) GTEST_SKIP() << "the figures are checked by the plain suite";
-  auto buildAt = [](Quality q) {
-    Diagnostics d;
-    Scene s = evaluateFile(std::string(PINNA_SOURCE_DIR) + "/models/ear.ear", EvalOptions{}, d);
-    BuildOptions bo;
-    bo.quality = q;
-    std::vector<ExportNode> nodes = buildScene(s, bo, d);
-    EXPECT_FALSE(d.hasErrors()) << d.formatBrief();
-    return nodes.size() == 1 ? nodes[0].mesh : Mesh{};
-  };
-  Mesh fin = buildAt(Quality::Final), pre = buildAt(Quality::Preview);
+  Mesh fin = buildModel("ear.ear"), pre = buildModel("ear.ear", Quality::Preview);
   ASSERT_TRUE(meshStats(fin).closed());
   DihedralStats f = dihedralStats(fin), p = dihedralStats(pre);
   EXPECT_EQ(f.creaseEdges, 0u);
@@ -466,15 +470,7 @@ TEST(Build, TheDefaultEarHasNoCreases) {
 }
 
 TEST(Build, TheLeftEarIsTheMirroredRightEar) {
-  auto buildFile = [](const std::string& name) {
-    Diagnostics d;
-    EvalOptions opts;
-    Scene s = evaluateFile(std::string(PINNA_SOURCE_DIR) + "/models/" + name, opts, d);
-    std::vector<ExportNode> nodes = buildScene(s, BuildOptions{}, d);
-    EXPECT_FALSE(d.hasErrors()) << name << "\n" << d.formatBrief();
-    return nodes.empty() ? Mesh{} : nodes[0].mesh;
-  };
-  Mesh right = buildFile("ear.ear"), left = buildFile("ear-left.ear");
+  Mesh right = buildModel("ear.ear"), left = buildModel("ear-left.ear");
   MeshStats r = meshStats(right), l = meshStats(left);
   ASSERT_TRUE(l.closed());
   EXPECT_GT(l.volume, 0);  // outward after the mirror
