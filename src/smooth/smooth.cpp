@@ -31,6 +31,22 @@ struct Point {
   }
 };
 
+// A destination PrimvarRefiner writes through: element i of it adds into
+// the i-th Vec3 of an array, with the same arithmetic as Point.
+struct Vec3Sink {
+  struct Ref {
+    Vec3& v;
+    void Clear() { v = Vec3(0.0); }
+    void AddWithWeight(const Point& p, double w) {
+      v.x += w * p.x;
+      v.y += w * p.y;
+      v.z += w * p.z;
+    }
+  };
+  Vec3* data;
+  Ref operator[](int i) const { return Ref{data[i]}; }
+};
+
 thread_local std::string* osdError = nullptr;
 void onError(Far::ErrorType, const char* message) {
   if (osdError && osdError->empty()) *osdError = message;
@@ -90,21 +106,27 @@ bool smoothMesh(const Mesh& in, const SmoothOptions& opts, Mesh& out, std::strin
     primvar.Interpolate(l, src, dst);
     cur.swap(next);
   }
-  std::vector<Point> limit(cur.size()), du(cur.size()), dv(cur.size());
-  Point *src = cur.data(), *pl = limit.data(), *pu = du.data(), *pv = dv.data();
-  primvar.Limit(src, pl, pu, pv);
-
-  const Far::TopologyLevel& last = refiner->GetLevel(opts.level);
+  // The limit positions go straight into the output, the first tangents into
+  // its normals (crossed with the second below), so no copy of the last level
+  // is alive beside the refiner but the ones the output keeps.
   out = Mesh{};
   out.partNames = in.partNames;
-  out.positions.reserve(limit.size());
-  out.normals.reserve(limit.size());
-  for (size_t i = 0; i < limit.size(); ++i) {
-    out.positions.emplace_back(limit[i].x, limit[i].y, limit[i].z);
-    Vec3 n = glm::cross(Vec3(du[i].x, du[i].y, du[i].z), Vec3(dv[i].x, dv[i].y, dv[i].z));
-    double len = glm::length(n);
-    out.normals.push_back(len > 0 ? n / len : Vec3(0, 0, 1));
+  out.positions.resize(cur.size());
+  out.normals.resize(cur.size());
+  {
+    std::vector<Point> dv(cur.size());
+    Vec3Sink pos{out.positions.data()}, du{out.normals.data()};
+    Point* pv = dv.data();
+    primvar.Limit(cur.data(), pos, du, pv);
+    std::vector<Point>().swap(cur);
+    for (size_t i = 0; i < dv.size(); ++i) {
+      Vec3 n = glm::cross(out.normals[i], Vec3(dv[i].x, dv[i].y, dv[i].z));
+      double len = glm::length(n);
+      out.normals[i] = len > 0 ? n / len : Vec3(0, 0, 1);
+    }
   }
+
+  const Far::TopologyLevel& last = refiner->GetLevel(opts.level);
   // The refined creases, still sharp where their sharpness outlasted the levels.
   for (int e = 0; e < last.GetNumEdges(); ++e) {
     float sh = last.GetEdgeSharpness(e);
@@ -112,6 +134,9 @@ bool smoothMesh(const Mesh& in, const SmoothOptions& opts, Mesh& out, std::strin
     Far::ConstIndexArray ev = last.GetEdgeVertices(e);
     out.creases.push_back({out.positions[static_cast<size_t>(ev[0])], out.positions[static_cast<size_t>(ev[1])], sh});
   }
+  out.faceSizes.reserve(static_cast<size_t>(last.GetNumFaces()));
+  out.facePart.reserve(static_cast<size_t>(last.GetNumFaces()));
+  out.faceVerts.reserve(static_cast<size_t>(last.GetNumFaceVertices()));
   for (int f = 0; f < last.GetNumFaces(); ++f) {
     Far::ConstIndexArray fv = last.GetFaceVertices(f);
     out.faceSizes.push_back(fv.size());
