@@ -50,6 +50,7 @@ struct Ear {
   Mesh united;                           // their union
   std::vector<SeamSegment> seam;
   Mesh preview, final;                   // the whole build at each quality
+  int smoothLevel = 1;                   // the level the script smooths to
   Ear() {
     Diagnostics d;
     parts = sweepAll(scene, SweepOptions{}, d);
@@ -66,6 +67,8 @@ struct Ear {
             if (p.solid == in) posed.push_back(transformed(p.mesh, pose));
         }
     for (const Mesh& m : posed) pinnaInputs.push_back(&m);
+    for (const Solid& s : scene.solids)
+      if (s.kind == Solid::Kind::Smooth) smoothLevel = s.level;
     JoinResult jr;
     joinSolids(false, pinnaInputs, united, seam, jr, std::vector<bool>(pinnaInputs.size(), true));
     BuildOptions bo;
@@ -134,7 +137,7 @@ BENCHMARK(BM_Blend)->Unit(benchmark::kMillisecond);
 
 void BM_Smooth(benchmark::State& st) {
   SmoothOptions so;
-  so.level = 1;
+  so.level = ear().smoothLevel;
   for (auto _ : st) {
     Mesh out;
     std::string err;
@@ -142,6 +145,7 @@ void BM_Smooth(benchmark::State& st) {
     benchmark::DoNotOptimize(out);
   }
   st.counters["faces_in"] = static_cast<double>(ear().preview.faceSizes.size());
+  st.counters["level"] = so.level;
 }
 BENCHMARK(BM_Smooth)->Unit(benchmark::kMillisecond);
 
