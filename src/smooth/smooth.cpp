@@ -20,27 +20,18 @@ namespace {
 namespace Far = OpenSubdiv::Far;
 namespace Sdc = OpenSubdiv::Sdc;
 
-// The vertex type PrimvarRefiner interpolates.
-struct Point {
-  double x = 0, y = 0, z = 0;
-  void Clear(void* = nullptr) { x = y = z = 0; }
-  void AddWithWeight(const Point& p, double w) {
-    x += w * p.x;
-    y += w * p.y;
-    z += w * p.z;
-  }
-};
-
-// A destination PrimvarRefiner writes through: element i of it adds into
-// the i-th Vec3 of an array, with the same arithmetic as Point.
-struct Vec3Sink {
+// PrimvarRefiner's view of an array of Vec3: element i clears, and adds
+// weighted elements of another such array into, the i-th Vec3. Every level,
+// the limit and its tangents are Vec3 arrays, so the limit goes straight
+// into the output mesh.
+struct Vec3Array {
   struct Ref {
     Vec3& v;
-    void Clear() { v = Vec3(0.0); }
-    void AddWithWeight(const Point& p, double w) {
-      v.x += w * p.x;
-      v.y += w * p.y;
-      v.z += w * p.z;
+    void Clear(void* = nullptr) { v = Vec3(0.0); }
+    void AddWithWeight(const Ref& p, double w) {
+      v.x += w * p.v.x;
+      v.y += w * p.v.y;
+      v.z += w * p.v.z;
     }
   };
   Vec3* data;
@@ -95,32 +86,29 @@ bool smoothMesh(const Mesh& in, const SmoothOptions& opts, Mesh& out, std::strin
   osdError = nullptr;
   if (!error.empty()) return false;  // OpenSubdiv reported an error while refining
 
-  // Interpolate level by level, then move the last level to the limit.
-  std::vector<Point> cur(in.positions.size());
-  for (size_t i = 0; i < in.positions.size(); ++i) cur[i] = {in.positions[i].x, in.positions[i].y, in.positions[i].z};
+  // Interpolate level by level, then move the last level to the limit: the
+  // positions and first tangents straight into the output (the tangents
+  // crossed with the second below), so no copy of the last level is alive
+  // beside the refiner but the ones the output keeps.
+  std::vector<Vec3> cur = in.positions;
   Far::PrimvarRefinerReal<double> primvar(*refiner);
   for (int l = 1; l <= opts.level; ++l) {
-    std::vector<Point> next(static_cast<size_t>(refiner->GetLevel(l).GetNumVertices()));
-    Point* src = cur.data();
-    Point* dst = next.data();
-    primvar.Interpolate(l, src, dst);
+    std::vector<Vec3> next(static_cast<size_t>(refiner->GetLevel(l).GetNumVertices()));
+    Vec3Array dst{next.data()};
+    primvar.Interpolate(l, Vec3Array{cur.data()}, dst);
     cur.swap(next);
   }
-  // The limit positions go straight into the output, the first tangents into
-  // its normals (crossed with the second below), so no copy of the last level
-  // is alive beside the refiner but the ones the output keeps.
   out = Mesh{};
   out.partNames = in.partNames;
   out.positions.resize(cur.size());
   out.normals.resize(cur.size());
   {
-    std::vector<Point> dv(cur.size());
-    Vec3Sink pos{out.positions.data()}, du{out.normals.data()};
-    Point* pv = dv.data();
-    primvar.Limit(cur.data(), pos, du, pv);
-    std::vector<Point>().swap(cur);
+    std::vector<Vec3> dv(cur.size());
+    Vec3Array pos{out.positions.data()}, du{out.normals.data()}, tan2{dv.data()};
+    primvar.Limit(Vec3Array{cur.data()}, pos, du, tan2);
+    std::vector<Vec3>().swap(cur);
     for (size_t i = 0; i < dv.size(); ++i) {
-      Vec3 n = glm::cross(out.normals[i], Vec3(dv[i].x, dv[i].y, dv[i].z));
+      Vec3 n = glm::cross(out.normals[i], dv[i]);
       double len = glm::length(n);
       out.normals[i] = len > 0 ? n / len : Vec3(0, 0, 1);
     }
