@@ -161,11 +161,13 @@ namespace {
 // A copy of `m` with its vertices in the order of their exact positions and
 // its faces in the order of their vertices (each from its smallest), the
 // faces' parts kept. CGAL's corefinement leaves its result in an order that
-// can depend on where its boxes were allocated, and the next join
+// can depend on where its boxes were allocated (so on what else the process
+// is doing), and two things downstream see that order: the next join, which
 // triangulates differently, not only in another order, when its input comes
-// in another order: a join that takes its exact inputs through this copy
-// takes the same input whatever that order was. (Made where an exact result
-// is used, not where it is made: most are never used again.)
+// in another order; and the rounded output, whose canonical order sorts by
+// double positions, where two distinct exact vertices can round to the same
+// doubles and then keep whatever order they came in. Every join's result
+// goes through this copy, so neither sees CGAL's order.
 kernel::ExactSurfaceMesh canonicalExact(const kernel::ExactSurfaceMesh& m) {
   using SM = kernel::ExactSurfaceMesh;
   std::vector<SM::Vertex_index> vs(m.vertices().begin(), m.vertices().end());
@@ -228,7 +230,7 @@ bool joinSolids(bool difference, const std::vector<const Mesh*>& inputs, Mesh& o
   auto exactOf = [&](size_t k) { return k < exact.size() ? exact[k] : nullptr; };
   auto load = [&](size_t k, SM& sm) {
     if (const ExactSolid* e = exactOf(k)) {
-      sm = canonicalExact(e->sm);
+      sm = e->sm;  // canonical: made by a join below
       return true;
     }
     return kernel::toSurfaceMesh(*inputs[k], sm);
@@ -298,14 +300,12 @@ bool joinSolids(bool difference, const std::vector<const Mesh*>& inputs, Mesh& o
     result.separate[i] = now > comps;
     comps = now;
     names.insert(names.end(), inputs[i]->partNames.begin(), inputs[i]->partNames.end());
-    acc = std::move(mo);
+    acc = canonicalExact(mo);
   }
   kernel::fromSurfaceMesh(acc, out);
   out.partNames = names;
   result.exact = std::make_shared<const ExactSolid>(ExactSolid{std::move(acc)});
-  // CGAL's corefinement visits candidate triangle pairs in an order that can
-  // depend on where its boxes were allocated; the canonical order makes the
-  // output the same whatever that order was.
+  // The order of doubles, ties kept in the exact order `acc` already has.
   canonicalOrder(out);
   // The seam too: sort its segments, each from its smaller end.
   for (SeamSegment& sg : seam) {

@@ -1,4 +1,6 @@
 // The join stage: union, blend, difference, smooth, and the build of every model.
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <glm/gtc/matrix_transform.hpp>
 #include <set>
@@ -127,6 +129,61 @@ TEST(Join, AChainOfJoinsGivenTheExactResultIsRoundedOnlyAtItsEnd) {
   EXPECT_EQ(chained.faceVerts, once.faceVerts);
   EXPECT_EQ(chained.facePart, once.facePart);
   EXPECT_TRUE(meshStats(chained).closed());
+}
+
+TEST(Join, TheRoundedResultDoesNotDependOnTheOrderItsInputsComeIn) {
+  // A needle of a tetrahedron from inside a unit box out through its face
+  // x = 1: its three long edges cross that face less than half a double's
+  // step apart, at three distinct exact points that round to the same
+  // doubles. CGAL numbers crossings in the order it finds them, which
+  // follows the order of the inputs' vertices and faces (and can follow
+  // where its boxes were allocated); the rounded union must be the same
+  // mesh to the bit whatever that order was, tied vertices included.
+  const double e = std::nextafter(0.5, 1.0) - 0.5;
+  Mesh cube = box(Vec3(0), Vec3(1));
+  Mesh needle;
+  needle.positions = {Vec3(0.5, 0.5, 0.5), Vec3(1.5, 0.5, 0.5), Vec3(1.5, 0.5 + e, 0.5), Vec3(1.5, 0.5, 0.5 + e)};
+  const int32_t tris[4][3] = {{1, 2, 3}, {0, 2, 1}, {0, 1, 3}, {0, 3, 2}};  // facing out
+  for (const auto& t : tris) {
+    needle.faceSizes.push_back(3);
+    needle.faceVerts.insert(needle.faceVerts.end(), t, t + 3);
+  }
+  needle.facePart.assign(4, 0);
+  needle.partNames = {"needle"};
+  // The same needle with its vertices renumbered by `perm` and its faces
+  // listed from the `shift`-th.
+  auto reordered = [&](const std::array<int32_t, 4>& perm, int shift) {
+    Mesh m = needle;
+    for (int i = 0; i < 4; ++i) m.positions[static_cast<size_t>(perm[static_cast<size_t>(i)])] = needle.positions[static_cast<size_t>(i)];
+    m.faceVerts.clear();
+    for (int f = 0; f < 4; ++f)
+      for (int k = 0; k < 3; ++k) m.faceVerts.push_back(perm[static_cast<size_t>(tris[(f + shift) % 4][k])]);
+    return m;
+  };
+  Mesh first;
+  int runs = 0;
+  std::array<int32_t, 4> perm = {0, 1, 2, 3};
+  do {
+    for (int shift = 0; shift < 4; shift += 3) {
+      Mesh in = reordered(perm, shift), out;
+      std::vector<SeamSegment> seam;
+      JoinResult jr;
+      ASSERT_TRUE(joinSolids(false, {&cube, &in}, out, seam, jr, {true, true})) << jr.error;
+      if (runs++ == 0) {
+        first = out;
+        // The case this is about: the crossings tied after rounding.
+        std::vector<Vec3> at;
+        for (const Vec3& p : out.positions)
+          if (p == Vec3(1, 0.5, 0.5)) at.push_back(p);
+        ASSERT_GE(at.size(), 2u) << "the crossings no longer round to one point";
+        continue;
+      }
+      ASSERT_EQ(out.positions, first.positions) << "order " << runs;
+      EXPECT_EQ(out.faceVerts, first.faceVerts) << "order " << runs;
+      EXPECT_EQ(out.facePart, first.facePart) << "order " << runs;
+    }
+  } while (std::next_permutation(perm.begin(), perm.end()));
+  EXPECT_EQ(runs, 48);
 }
 
 TEST(Build, AnEarWhoseRoundedJoinWouldCrossItselfBuilds) {
