@@ -40,6 +40,13 @@ struct FitResult {
   // When the asked values did not build: how far toward the script's own
   // values the params were moved so that they do (0.5 halfway, 1 all the way).
   double homeward = 0;
+  // The build `measured` is of, when it was at the quality the fit was asked
+  // for (else empty): its output, what it reported and its stage times. It
+  // is the build `defines` make (built without `strict`), so a caller need
+  // not build them again.
+  std::vector<ExportNode> nodes;
+  Diagnostics diags = Diagnostics();
+  BuildTimings timings;
 };
 
 /// The targets a run asks for: the measure params of `script` that `defines`

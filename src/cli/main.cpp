@@ -107,24 +107,35 @@ bool buildArgs(const Args& a, pinna::EvalOptions& opts, pinna::BuildOptions& bo)
   return true;
 }
 
-// Evaluates and builds a script; false (after reporting) on errors.
+// Evaluates and builds a script; false (after reporting) on errors. With
+// `built`, a fit's build of the same params (empty or not), its output and
+// what it reported are taken instead of building again.
 bool buildFile(const Args& a, const pinna::EvalOptions& opts, const pinna::BuildOptions& bo,
                pinna::Diagnostics& diags, std::vector<pinna::ExportNode>& nodes, double& tEval,
                pinna::BuildTimings& t, pinna::SourceRange* exportAt = nullptr,
-               std::map<std::string, pinna::Vec3>* landmarks = nullptr) {
+               std::map<std::string, pinna::Vec3>* landmarks = nullptr, pinna::FitResult* built = nullptr) {
   auto t0 = Clock::now();
   pinna::Scene scene;
+  pinna::Diagnostics again;  // the fit's build said it all once already
+  pinna::Diagnostics& evalDiags = built ? again : diags;
   try {
-    scene = pinna::evaluateFile(a.file, opts, diags);
+    scene = pinna::evaluateFile(a.file, opts, evalDiags);
   } catch (const std::bad_alloc&) {
     // Statements catch their own; this is the reading and parsing.
-    diags.internalError({}, "out of memory in the parse stage of " + a.file);
+    evalDiags.internalError({}, "out of memory in the parse stage of " + a.file);
   }
   tEval = msSince(t0);
+  if (again.hasErrors()) diags.append(again);
   if (diags.hasErrors()) return false;
   if (exportAt && !scene.exports.empty()) *exportAt = scene.exports.front().range;
   if (landmarks) *landmarks = pinna::placedLandmarks(scene);
-  nodes = pinna::buildScene(scene, bo, diags, &t);
+  if (built) {
+    diags.append(built->diags);
+    t = built->timings;
+    nodes = std::move(built->nodes);
+  } else {
+    nodes = pinna::buildScene(scene, bo, diags, &t);
+  }
   if (diags.hasErrors()) return false;
   if (nodes.empty()) {
     pinna::SourceRange none;
@@ -188,7 +199,11 @@ int buildScript(const Args& a, ScriptBuild& b) {
   if (!buildArgs(a, opts, bo)) return kExitUsage;
   int exitStatus = kExitScript;
   if (!fitDefines(a, opts, b.targets, b.fitted, b.fit, exitStatus)) return exitStatus;
-  if (!buildFile(a, opts, bo, b.diags, b.model.nodes, b.tEval, b.timings, &b.exportAt, &b.model.landmarks))
+  // The fit ends on a build of the params it hands out; a strict build
+  // (which the fit's are not) is built again.
+  const bool reuse = b.fitted && !b.fit.nodes.empty() && !bo.strict;
+  if (!buildFile(a, opts, bo, b.diags, b.model.nodes, b.tEval, b.timings, &b.exportAt, &b.model.landmarks,
+                 reuse ? &b.fit : nullptr))
     return failed(b.diags, a);
   return -1;
 }

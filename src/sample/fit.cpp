@@ -35,6 +35,14 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
   std::vector<int> fit;
   std::map<int, double> param = targets;
   Quality quality = Quality::Preview;
+  // The last build's output, and the one `m` below is of (kept when a step
+  // is taken), so the caller gets the ear it measured.
+  struct Built {
+    std::vector<ExportNode> nodes;
+    Diagnostics diags = Diagnostics();
+    BuildTimings timings;
+    Quality quality = Quality::Preview;
+  } last, taken;
   auto build = [&](Measurement& m, Diagnostics& sink) {
     EvalOptions eo = base;
     for (const auto& [i, v] : param) eo.defines.push_back({kMeasureNames[static_cast<size_t>(i)], measureValueText(i, v)});
@@ -43,7 +51,8 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
     BuildOptions bo;
     bo.quality = quality;
     bo.threads = opts.threads;
-    std::vector<ExportNode> nodes = buildScene(scene, bo, sink);
+    BuildTimings t;
+    std::vector<ExportNode> nodes = buildScene(scene, bo, sink, &t);
     ++(quality == Quality::Preview ? out.builds : out.finalBuilds);
     if (sink.hasErrors() || nodes.empty()) return false;
     Mesh all;
@@ -60,8 +69,13 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
                          m.why[static_cast<size_t>(i)]);
       return false;
     }
+    last.nodes = std::move(nodes);
+    last.diags = sink;
+    last.timings = t;
+    last.quality = quality;
     return true;
   };
+  auto take = [&] { taken = std::move(last), last = Built{}; };
   // The script's own value of each target's param: the ear it builds when
   // nothing is asked, where a walk back from params that do not build ends.
   // Evaluated only when a build fails.
@@ -92,6 +106,7 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
     }
     diags.append(first);
     if (!built) return false;
+    take();
   }
   for (const auto& [i, v] : targets) {
     if (m.value[static_cast<size_t>(i)]) fit.push_back(i);
@@ -199,6 +214,7 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
     // each diagonal term from collapsing, so the next step is never empty.
     for (Eigen::Index k = 0; k < n; ++k) jacobian(k, k) = std::max(jacobian(k, k), 0.2);
     x = next, r = nr, m = nm;
+    take();
     out.converged = close(r);
     return true;
   };
@@ -234,6 +250,7 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
     }
     if (finalBuilt) {
       m = fm;
+      take();
       r = residual(fm);
       out.converged = close(r);
       int polish = opts.finalSteps;
@@ -243,6 +260,11 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
   }
   out.measured = m;
   for (const auto& [i, v] : param) out.defines.push_back({kMeasureNames[static_cast<size_t>(i)], measureValueText(i, v)});
+  if (taken.quality == opts.quality) {
+    out.nodes = std::move(taken.nodes);
+    out.diags = std::move(taken.diags);
+    out.timings = taken.timings;
+  }
   return true;
 }
 

@@ -51,10 +51,18 @@ void buildEar(const SampleOptions& opts, const std::vector<bool>& declared, Samp
       if (fitToMeasures(opts.script, eo, targets, fo, ear.fit, diags))
         eo.defines.insert(eo.defines.end(), ear.fit.defines.begin(), ear.fit.defines.end());
     }
+    // The fit ends on a build of the params it hands out; a strict build
+    // (which the fit's are not) is built again.
+    const bool reuse = !ear.fit.nodes.empty() && !opts.build.strict;
     Scene scene;
-    if (!diags.hasErrors()) scene = evaluateFile(opts.script, eo, diags);
+    Diagnostics again;  // the fit's build said it all once already
+    if (!diags.hasErrors()) scene = evaluateFile(opts.script, eo, reuse ? again : diags);
+    if (again.hasErrors()) diags.append(again);
     ExportModel model;
-    if (!diags.hasErrors()) {
+    if (!diags.hasErrors() && reuse) {
+      diags.append(ear.fit.diags);
+      model.nodes = std::move(ear.fit.nodes);
+    } else if (!diags.hasErrors()) {
       BuildOptions bo = opts.build;
       bo.threads = 1;  // the ears are the parallel work
       model.nodes = buildScene(scene, bo, diags);

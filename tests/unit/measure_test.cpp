@@ -373,6 +373,16 @@ TEST(Fit, AskedValuesThatDoNotBuildStartTheFitTowardTheScriptsOwn) {
   EXPECT_GE(param, 33.0);  // it still builds
   EXPECT_LE(param, 35.0);  // started halfway (35 mm), then went toward 30
   ASSERT_TRUE(r.measured.value[4]);
+  // It hands out the preview build of those params, the one it measured.
+  EvalOptions fitted;
+  fitted.defines = r.defines;
+  Diagnostics again;
+  Scene at = evaluateFile(file.string(), fitted, again);
+  std::vector<ExportNode> rebuilt = buildScene(at, bo, again);
+  ASSERT_EQ(rebuilt.size(), 1u) << again.formatBrief();
+  ASSERT_EQ(r.nodes.size(), 1u);
+  EXPECT_TRUE(r.nodes[0].mesh.positions == rebuilt[0].mesh.positions);
+  EXPECT_TRUE(r.nodes[0].mesh.faceVerts == rebuilt[0].mesh.faceVerts);
 }
 
 TEST(Fit, AFinalBuildThatFailsAtTheFittedValuesIsWalkedTowardTheScriptsOwn) {
@@ -424,9 +434,16 @@ TEST(Fit, AFinalBuildThatFailsAtTheFittedValuesIsWalkedTowardTheScriptsOwn) {
   EXPECT_LE(param, 23.0 + 1e-9);  // from halfway home, polished back toward 16
   ASSERT_TRUE(r.measured.value[4]);
   EXPECT_NEAR(*r.measured.value[4], param, 0.01 * param);
-  // The params it hands out build at final quality.
+  // The params it hands out build at final quality, into the very ear the
+  // fit ended on and hands out with them (its last builds were refused).
   Diagnostics again;
-  EXPECT_EQ(buildAt(r.defines[0].value, Quality::Final, again).size(), 1u) << again.formatBrief();
+  std::vector<ExportNode> rebuilt = buildAt(r.defines[0].value, Quality::Final, again);
+  ASSERT_EQ(rebuilt.size(), 1u) << again.formatBrief();
+  ASSERT_EQ(r.nodes.size(), 1u);
+  EXPECT_FALSE(r.diags.hasErrors());
+  EXPECT_TRUE(r.nodes[0].mesh.positions == rebuilt[0].mesh.positions);
+  EXPECT_TRUE(r.nodes[0].mesh.faceVerts == rebuilt[0].mesh.faceVerts);
+  EXPECT_GT(r.timings.blend, 0.0);  // a final build's stage times
 }
 
 TEST(Fit, TargetsFromTheCommandLineAreTheOverriddenMeasureParams) {
