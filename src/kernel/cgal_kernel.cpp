@@ -1,4 +1,10 @@
 // CGAL-backed kernel operations (see include/pinna/kernel.hpp).
+//
+// GCC 12 reports a "may be used uninitialized" in CGAL's self-intersection
+// callback (self_intersections.h, its empty output iterator), where nothing
+// is uninitialized; the warning is turned off for CGAL's headers only.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include <CGAL/Constrained_Delaunay_triangulation_2.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Triangulation_face_base_with_info_2.h>
@@ -10,6 +16,7 @@
 #include <CGAL/Polygon_mesh_processing/polygon_soup_to_polygon_mesh.h>
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
 #include <CGAL/Surface_mesh.h>
+#pragma GCC diagnostic pop
 
 #include <algorithm>
 #include <list>
