@@ -1,10 +1,18 @@
 // Benchmarks of each pipeline stage on models/ear.ear, whole builds at both
-// qualities, the peer workload, and scaling runs whose fitted exponents are
-// printed at the end (run with bench/run; not part of the tests).
+// qualities (in this process, and as whole `pinna build` processes with
+// their peak memory), the peer workload, and scaling runs whose fitted
+// exponents are printed at the end (run with bench/run; not part of the
+// tests).
 #include <benchmark/benchmark.h>
+#include <fcntl.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <memory>
@@ -175,6 +183,47 @@ void BM_BuildTubesSmall(benchmark::State& st) {
 BENCHMARK(BM_BuildEarPreview)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BuildEarFinal)->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_BuildTubesSmall)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+// Whole `pinna build` processes, as the targets are stated: the
+// wall time of each run (start-up and writing the file included) and, as a
+// counter, the run's peak resident memory, read from wait4. The pinna
+// executable is the one beside this program (bench/run builds both).
+void processBuild(benchmark::State& st, std::vector<std::string> args) {
+  namespace fs = std::filesystem;
+  const std::string exe = (fs::read_symlink("/proc/self/exe").parent_path() / "pinna").string();
+  const std::string out = (fs::temp_directory_path() / ("pinna-bench-" + std::to_string(getpid()) + ".glb")).string();
+  args.insert(args.begin(), {exe, "build"});
+  args.insert(args.end(), {"-o", out});
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  long peakKb = 0;
+  for (auto _ : st) {
+    pid_t pid = fork();
+    if (pid == 0) {
+      int null = open("/dev/null", O_WRONLY);
+      dup2(null, 1);
+      dup2(null, 2);
+      execv(argv[0], argv.data());
+      _exit(127);
+    }
+    int status = 0;
+    rusage ru{};
+    if (pid < 0 || wait4(pid, &status, 0, &ru) != pid || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+      st.SkipWithError(("could not run " + exe).c_str());
+      break;
+    }
+    peakKb = std::max(peakKb, ru.ru_maxrss);
+  }
+  std::error_code ec;
+  fs::remove(out, ec);
+  st.counters["peak_MB"] = static_cast<double>(peakKb) / 1024.0;
+}
+void BM_ProcessEarPreview(benchmark::State& st) { processBuild(st, {kEar, "--quality", "preview"}); }
+void BM_ProcessEarFinal(benchmark::State& st) { processBuild(st, {kEar}); }
+// Medians of five, as the README's table gives them.
+BENCHMARK(BM_ProcessEarPreview)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1)->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK(BM_ProcessEarFinal)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1)->Repetitions(5)->ReportAggregatesOnly(true);
 
 // Scaling: every sweep of the ear with samples and sections (between) times k.
 Scene scaled(int k) {
