@@ -108,6 +108,31 @@ TEST(Sample, TheSameSeedGivesTheSameEarsOnAnyThreadCount) {
   EXPECT_EQ(j["fit"]["builds"], 0);
 }
 
+TEST(Sample, FittedFinalEarsAreTheSameOnAnyThreadCount) {
+  // The default sample: each ear fitted at final quality, through a dozen
+  // builds whose joins must not depend on what else the process is doing.
+  // Fitted ears once varied (a tie between rounded vertices, resolved in
+  // the order CGAL's corefinement happened to leave them); this compares
+  // two ears built side by side with the same two built one at a time.
+  if (test::kSanitized) GTEST_SKIP() << "fitted final ears take minutes under the sanitizers";
+  fs::path base = fs::path(PINNA_BUILD_DIR) / "test-out" / "sample-final";
+  fs::remove_all(base);
+  std::map<std::string, std::string> first;
+  for (const char* threads : {"2", "1"}) {
+    fs::path dir = base / threads;
+    test::ChildResult r = test::runChild({"sample", "--count", "2", "--seed", "5", "-o", dir.string(), "--model",
+                                          std::string(PINNA_SOURCE_DIR) + "/models/ear.ear", "--threads", threads},
+                                         {}, 600);
+    ASSERT_EQ(r.status, 0) << r.err;
+    std::map<std::string, std::string> files = folderBytes(dir);
+    ASSERT_EQ(files.size(), 4u);
+    nlohmann::json j = nlohmann::json::parse(files["ear-0001.json"]);
+    EXPECT_GE(j["fit"]["final_builds"].get<int>(), 1);
+    if (first.empty()) first = files;
+    for (const auto& [name, bytes] : files) EXPECT_TRUE(bytes == first[name]) << name << ", threads " << threads;
+  }
+}
+
 TEST(Sample, EachEarIsFittedToItsDrawnMeasures) {
   fs::path dir = fs::path(PINNA_BUILD_DIR) / "test-out" / "sample-fit";
   fs::remove_all(dir);
