@@ -222,8 +222,11 @@ void processBuild(benchmark::State& st, std::vector<std::string> args) {
 void BM_ProcessEarPreview(benchmark::State& st) { processBuild(st, {kEar, "--quality", "preview"}); }
 void BM_ProcessEarFinal(benchmark::State& st) { processBuild(st, {kEar}); }
 // Medians of five, as the README's table gives them.
-BENCHMARK(BM_ProcessEarPreview)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1)->Repetitions(5)->ReportAggregatesOnly(true);
-BENCHMARK(BM_ProcessEarFinal)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1)->Repetitions(5)->ReportAggregatesOnly(true);
+void medianOfFive(benchmark::internal::Benchmark* b) {
+  b->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1)->Repetitions(5)->ReportAggregatesOnly(true);
+}
+BENCHMARK(BM_ProcessEarPreview)->Apply(medianOfFive);
+BENCHMARK(BM_ProcessEarFinal)->Apply(medianOfFive);
 
 // Scaling: every sweep of the ear with samples and sections (between) times k.
 Scene scaled(int k) {

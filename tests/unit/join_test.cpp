@@ -154,7 +154,7 @@ TEST(Join, TheRoundedResultDoesNotDependOnTheOrderItsInputsComeIn) {
   // listed from the `shift`-th.
   auto reordered = [&](const std::array<int32_t, 4>& perm, int shift) {
     Mesh m = needle;
-    for (int i = 0; i < 4; ++i) m.positions[static_cast<size_t>(perm[static_cast<size_t>(i)])] = needle.positions[static_cast<size_t>(i)];
+    for (size_t i = 0; i < 4; ++i) m.positions[static_cast<size_t>(perm[i])] = needle.positions[i];
     m.faceVerts.clear();
     for (int f = 0; f < 4; ++f)
       for (int k = 0; k < 3; ++k) m.faceVerts.push_back(perm[static_cast<size_t>(tris[(f + shift) % 4][k])]);
@@ -172,10 +172,8 @@ TEST(Join, TheRoundedResultDoesNotDependOnTheOrderItsInputsComeIn) {
       if (runs++ == 0) {
         first = out;
         // The case this is about: the crossings tied after rounding.
-        std::vector<Vec3> at;
-        for (const Vec3& p : out.positions)
-          if (p == Vec3(1, 0.5, 0.5)) at.push_back(p);
-        ASSERT_GE(at.size(), 2u) << "the crossings no longer round to one point";
+        ASSERT_GE(std::count(out.positions.begin(), out.positions.end(), Vec3(1, 0.5, 0.5)), 2)
+            << "the crossings no longer round to one point";
         continue;
       }
       ASSERT_EQ(out.positions, first.positions) << "order " << runs;
