@@ -17,6 +17,7 @@
 #include <CGAL/Polygon_mesh_processing/corefinement.h>
 #include <CGAL/Polygon_mesh_processing/orientation.h>
 #include <CGAL/Polygon_mesh_processing/polygon_soup_to_polygon_mesh.h>
+#include <CGAL/Polygon_mesh_processing/repair_degeneracies.h>
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
 #include <CGAL/Surface_mesh.h>
 #if defined(__GNUC__) && !defined(__clang__)
@@ -222,6 +223,29 @@ kernel::ExactSurfaceMesh canonicalExact(const kernel::ExactSurfaceMesh& m) {
   return c;
 }
 
+// Rounding an exact result to doubles can put the three corners of a sliver
+// on one line, or two of them on one point, and the faces around such a
+// degenerate face then cross. Collapsing the degenerate faces (CGAL's
+// repair) leaves a closed, manifold surface that does not. A result without
+// any is left as it is; most have none.
+void removeRoundedSlivers(Mesh& out) {
+  auto at = [&](size_t k) {
+    const Vec3& p = out.positions[static_cast<size_t>(out.faceVerts[k])];
+    return kernel::K::Point_3(p.x, p.y, p.z);
+  };
+  bool degenerate = false;
+  for (size_t k = 0; k + 2 < out.faceVerts.size() && !degenerate; k += 3)
+    degenerate = CGAL::collinear(at(k), at(k + 1), at(k + 2));
+  if (!degenerate) return;
+  kernel::SurfaceMesh sm;
+  if (!kernel::toSurfaceMesh(out, sm)) return;
+  CGAL::Polygon_mesh_processing::remove_degenerate_faces(sm);
+  sm.collect_garbage();
+  std::vector<std::string> names = std::move(out.partNames);
+  kernel::fromSurfaceMesh(sm, out);
+  out.partNames = std::move(names);
+}
+
 }  // namespace
 
 // Booleans run with exact constructions, folded without rounding between
@@ -315,6 +339,7 @@ bool joinSolids(bool difference, const std::vector<const Mesh*>& inputs, Mesh& o
     acc = canonicalExact(mo);
   }
   kernel::fromSurfaceMesh(acc, out);
+  removeRoundedSlivers(out);
   out.partNames = names;
   result.exact = std::make_shared<const ExactSolid>(ExactSolid{std::move(acc)});
   // The order of doubles, ties kept in the exact order `acc` already has.

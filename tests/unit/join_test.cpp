@@ -138,7 +138,9 @@ TEST(Join, TheRoundedResultDoesNotDependOnTheOrderItsInputsComeIn) {
   // doubles. CGAL numbers crossings in the order it finds them, which
   // follows the order of the inputs' vertices and faces (and can follow
   // where its boxes were allocated); the rounded union must be the same
-  // mesh to the bit whatever that order was, tied vertices included.
+  // mesh to the bit whatever that order was. Rounded, the three crossings
+  // are one point and the faces between them have no area: they are
+  // collapsed, so the point is left once and no face is degenerate.
   const double e = std::nextafter(0.5, 1.0) - 0.5;
   Mesh cube = box(Vec3(0), Vec3(1));
   Mesh needle;
@@ -171,9 +173,18 @@ TEST(Join, TheRoundedResultDoesNotDependOnTheOrderItsInputsComeIn) {
       ASSERT_TRUE(joinSolids(false, {&cube, &in}, out, seam, jr, {true, true})) << jr.error;
       if (runs++ == 0) {
         first = out;
-        // The case this is about: the crossings tied after rounding.
-        ASSERT_GE(std::count(out.positions.begin(), out.positions.end(), Vec3(1, 0.5, 0.5)), 2)
+        // The case this is about: the crossings tied after rounding, and
+        // collapsed into one vertex.
+        ASSERT_EQ(std::count(out.positions.begin(), out.positions.end(), Vec3(1, 0.5, 0.5)), 1)
             << "the crossings no longer round to one point";
+        for (size_t k = 0; k + 2 < out.faceVerts.size(); k += 3) {
+          const Vec3 &a = out.positions[static_cast<size_t>(out.faceVerts[k])],
+                     &b = out.positions[static_cast<size_t>(out.faceVerts[k + 1])],
+                     &c = out.positions[static_cast<size_t>(out.faceVerts[k + 2])];
+          EXPECT_GT(glm::length(glm::cross(b - a, c - a)), 0.0) << "face " << k / 3;
+        }
+        EXPECT_TRUE(meshStats(out).closed());
+        EXPECT_TRUE(meshStats(out).manifold());
         continue;
       }
       ASSERT_EQ(out.positions, first.positions) << "order " << runs;
