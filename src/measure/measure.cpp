@@ -209,6 +209,34 @@ std::optional<Rise> riseFrom(const Profile& p, double from, double prominence = 
   return std::nullopt;
 }
 
+// The wall of a bowl met walking out from inside it: of the rises met before
+// the profile falls below the bowl's floor (off the rim's far side), the one
+// with the highest crest. A lower ridge inside the bowl (the rim of the pit
+// around the canal) is passed over. A further rise is looked for only within
+// `reach` mm of the last crest, so the walk stays in the bowl's rim.
+std::optional<Rise> bowlWall(const Profile& p, double from, double prominence, double reach) {
+  std::optional<Rise> best = riseFrom(p, from, prominence);
+  if (!best) return best;
+  auto index = [&](double s) {
+    return std::min(p.v.size() - 1, static_cast<size_t>(std::max(0.0, s) / Profile::kStep));
+  };
+  auto height = [&](double s) { return p.v[index(s)]; };
+  auto lowest = [&](double a, double b) {
+    double m = 1e300;
+    for (size_t i = index(a); i <= index(b); ++i) m = std::min(m, p.v[i]);
+    return m;
+  };
+  const double floor = lowest(from, best->wall);
+  for (Rise cur = *best;;) {
+    std::optional<Rise> next = riseFrom(p, cur.top, prominence);
+    if (!next || next->top <= cur.top || next->wall > cur.top + reach) break;
+    if (lowest(cur.top, next->wall) < floor) break;
+    if (height(next->top) > height(best->top)) best = next;
+    cur = *next;
+  }
+  return best;
+}
+
 // Where a profile that starts in the canal leaves it: past the samples at
 // the hole's level and the steep side of its rim.
 double outOfCanal(const Profile& p, double holeLevel) {
@@ -222,6 +250,7 @@ double outOfCanal(const Profile& p, double holeLevel) {
 constexpr double kOutside = 1.0;  // mm outside the head plane that count as pinna
 constexpr double kFloor = 0.5;    // mm into the head a section still counts (not the canal's inside)
 constexpr double kDeg = 180.0 / 3.14159265358979323846;
+constexpr double kBowlReach = 8.0;  // mm from one crest to the next rise's wall in a bowl's rim
 
 // d1-d4, d3 and d7 on the relief, along the pinna axis through the canal
 // entrance and across it. See measure.hpp for the definitions.
@@ -287,17 +316,18 @@ void measureConcha(const Mesh& mesh, double side, P2 c, double axisAngle,
   else out.why[3] = "no rim found above the triangular fossa on the pinna axis";
   // d3: the cavum's width across the axis over the middle half of its
   // height (between the crus of the helix and the incisure's floor): on lines
-  // across the axis every 0.5 mm, from the posterior wall of the concha to its
-  // front wall (past the canal's mouth where the line crosses it), each at
-  // half its height; the median of those widths.
+  // across the axis every 0.5 mm, from the posterior wall of the concha (past
+  // the canal's mouth and any lower ridge inside the bowl) forward to the
+  // ear-canal entrance (the canal's front rim where the line crosses it, else
+  // the first rise), each at half its height; the median of those widths.
   if (crus && lip) {
     std::vector<double> widths;
     double lo = -*lip, hi = crus->top, span = hi - lo;
     for (double sa = lo + 0.25 * span; sa <= lo + 0.75 * span + 1e-9; sa += 0.5) {
       P2 o = along(c, up, sa);
       Profile pb = profile(r, o, back, reach), pf = profile(r, o, fwd, reach);
-      std::optional<Rise> wb = riseFrom(pb, outOfCanal(pb, r.floorLevel), 0.7);
-      std::optional<Rise> wf = riseFrom(pf, outOfCanal(pf, r.floorLevel), 0.7);
+      std::optional<Rise> wb = bowlWall(pb, outOfCanal(pb, r.floorLevel), 0.7, kBowlReach);
+      std::optional<Rise> wf = riseFrom(pf, 0, 0.7);
       if (wb && wf) widths.push_back(wb->wall + wf->wall);
     }
     if (!widths.empty()) {
