@@ -26,10 +26,10 @@ struct Target {
 };
 
 // Single measures from low to high in their CIPIC range, and mixes of them:
-// targets the default ear reaches. What it cannot reach (d3 does not follow
-// its param reliably; d2 below about 6.6 mm; d4 below about 13.5 mm, d7 with
-// d6, and d8 below 7 mm, where a final build's blend folds, the fit stalls or
-// the feature's travel ends) is listed in the README, not hidden here.
+// targets the default ear reaches. What it cannot reach (d2 below about
+// 6.6 mm; d4 below about 13.5 mm, d7 with d6, d8 below 7 mm, and d3 far from
+// 3.5 mm + 0.4 * d6, where a final build's blend folds, the fit stalls or the
+// feature's travel ends) is listed in the README, not hidden here.
 const std::vector<Target>& targets() {
   static const std::vector<Target> t = {
       {"tall_wide_tilted", {{"d5", 70}, {"d6", 33}, {"theta1", 30}}},
@@ -49,6 +49,9 @@ const std::vector<Target>& targets() {
       {"tall_fossa", {{"d4", 16.5}}},
       {"narrow_notch", {{"d7", 4}}},
       {"wide_notch", {{"d7", 6.5}}},
+      {"narrow_cavum", {{"d3", 13}}},
+      {"wide_cavum", {{"d3", 16}}},
+      {"wide_ear_wide_cavum", {{"d6", 33}, {"d3", 18}}},
       {"small_ear", {{"d5", 60}, {"d6", 27}, {"theta2", 24}}},
       {"concha_heights", {{"d1", 17.5}, {"d2", 7.2}, {"d4", 14}}},
       {"large_pose", {{"d5", 67}, {"d6", 31}, {"theta1", 20}, {"theta2", 30}}},
@@ -100,7 +103,7 @@ INSTANTIATE_TEST_SUITE_P(Targets, Control, ::testing::ValuesIn(targets()),
 
 TEST(Control, AtLeastTwentyTargetsCoverEveryControlledMeasure) {
   EXPECT_GE(targets().size(), 20u);
-  for (const char* m : {"d1", "d2", "d4", "d5", "d6", "d7", "d8", "theta1", "theta2"}) {
+  for (const char* m : {"d1", "d2", "d3", "d4", "d5", "d6", "d7", "d8", "theta1", "theta2"}) {
     bool seen = false;
     for (const Target& t : targets())
       for (const auto& a : t.asks) seen = seen || std::string(a.first) == m;
