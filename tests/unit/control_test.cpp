@@ -47,7 +47,7 @@ const std::vector<Target>& targets() {
       {"tall_cymba", {{"d2", 8.5}}},
       {"shorter_fossa", {{"d4", 13.8}}},
       {"tall_fossa", {{"d4", 16.5}}},
-      {"narrow_notch", {{"d7", 4}}},
+      {"narrow_notch", {{"d7", 4.2}}},
       {"wide_notch", {{"d7", 6.5}}},
       {"narrow_cavum", {{"d3", 13}}},
       {"wide_cavum", {{"d3", 16}}},
