@@ -27,9 +27,10 @@ struct Target {
 
 // Single measures from low to high in their CIPIC range, and mixes of them:
 // targets the default ear reaches. What it cannot reach (d2 below about
-// 6.6 mm; d4 below about 13.5 mm, d7 with d6, d8 below 7 mm, and d3 far from
-// 3.5 mm + 0.4 * d6, where a final build's blend folds, the fit stalls or the
-// feature's travel ends) is listed in the README, not hidden here.
+// 6.6 mm; d4 below about 13.5 mm, d7 with d6 or below about 4.2 mm, d8 below
+// 7 mm, and d3 far from 3.5 mm + 0.4 * d6, where a final build's blend folds,
+// the fit stalls or the feature's travel ends) is listed in the README, not
+// hidden here.
 const std::vector<Target>& targets() {
   static const std::vector<Target> t = {
       {"tall_wide_tilted", {{"d5", 70}, {"d6", 33}, {"theta1", 30}}},
