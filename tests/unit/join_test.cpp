@@ -177,14 +177,10 @@ TEST(Join, TheRoundedResultDoesNotDependOnTheOrderItsInputsComeIn) {
         // collapsed into one vertex.
         ASSERT_EQ(std::count(out.positions.begin(), out.positions.end(), Vec3(1, 0.5, 0.5)), 1)
             << "the crossings no longer round to one point";
-        for (size_t k = 0; k + 2 < out.faceVerts.size(); k += 3) {
-          const Vec3 &a = out.positions[static_cast<size_t>(out.faceVerts[k])],
-                     &b = out.positions[static_cast<size_t>(out.faceVerts[k + 1])],
-                     &c = out.positions[static_cast<size_t>(out.faceVerts[k + 2])];
-          EXPECT_GT(glm::length(glm::cross(b - a, c - a)), 0.0) << "face " << k / 3;
-        }
-        EXPECT_TRUE(meshStats(out).closed());
-        EXPECT_TRUE(meshStats(out).manifold());
+        MeshStats st = meshStats(out);
+        EXPECT_EQ(st.degenerateFaces, 0u);
+        EXPECT_TRUE(st.closed());
+        EXPECT_TRUE(st.manifold());
         continue;
       }
       ASSERT_EQ(out.positions, first.positions) << "order " << runs;

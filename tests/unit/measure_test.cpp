@@ -247,6 +247,31 @@ TEST(Measure, TheConchasFeaturesAreFoundWhereTheyAre) {
   EXPECT_TRUE(n.value[1]);
 }
 
+// The relief with a lower ridge inside the cavum, between the canal and its
+// back wall (as the rim of a pit round the canal stands): it rises 2 mm and
+// falls again by more than a rise, but the wall behind it is higher.
+double pitRimHeight(double x, double z) {
+  double along = gauss(std::max(0.0, std::abs(z + 2) - 7), 1.0);
+  return reliefHeight(x, z) + 2 * gauss(x + 3.5, 0.6) * along;
+}
+
+TEST(Measure, TheCavumsWidthPassesOverALowerRidgeInsideIt) {
+  Mesh plate = reliefPlate(pitRimHeight);
+  Measurement m;
+  std::string err;
+  ASSERT_TRUE(measurePinna(plate, plateMarks(), m, err)) << err;
+  ASSERT_TRUE(m.value[2]) << m.why[2];
+  // The back wall at x = -8, half-way up from the valley behind the ridge;
+  // the front wall at x = 4 as on the plain relief.
+  double valley = 1e9;
+  for (double x = -8; x <= -3.5; x += 0.001) valley = std::min(valley, pitRimHeight(x, 0));
+  double level = 0.5 * (valley + pitRimHeight(-8, 0)), back = -3.5;
+  while (pitRimHeight(back, 0) > valley + 1e-9) back -= 0.001;  // into the valley
+  while (pitRimHeight(back, 0) < level) back -= 0.001;
+  double front = halfWay(-2, 1, reliefHeight(-2, 0), reliefHeight(4, 0), false, 0);
+  EXPECT_NEAR(*m.value[2], front - back, 0.25);
+}
+
 // Measured on `plate` stretched along x or z (`axis` 0 or 2) by 0.4% at a
 // time, ten times, each of `measures` grows by as much, within 0.01 mm: it
 // follows the surface smoothly, not in steps of the sampling (a fit steps
