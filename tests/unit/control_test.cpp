@@ -27,7 +27,7 @@ struct Target {
 
 // Single measures from low to high in their CIPIC range, and mixes of them:
 // targets the default ear reaches. What it cannot reach (d2 below about
-// 5.3 mm; d4 below about 13.5 mm, d7 with d6 or below about 4.2 mm, d8 below
+// 5.3 mm; d4 below about 9 mm, d7 with d6 or below about 4.2 mm, d8 below
 // 7 mm, and d3 far from 3.5 mm + 0.4 * d6, where a final build's blend folds,
 // the fit stalls or the feature's travel ends) is listed in the README, not
 // hidden here.
@@ -46,7 +46,7 @@ const std::vector<Target>& targets() {
       {"tall_cavum", {{"d1", 21}}},
       {"short_cymba", {{"d2", 5.5}}},
       {"tall_cymba", {{"d2", 8.5}}},
-      {"shorter_fossa", {{"d4", 13.8}}},
+      {"shorter_fossa", {{"d4", 11}}},
       {"tall_fossa", {{"d4", 16.5}}},
       {"narrow_notch", {{"d7", 4.2}}},
       {"wide_notch", {{"d7", 6.5}}},
