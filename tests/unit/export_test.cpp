@@ -6,6 +6,7 @@
 
 #include "pinna/export.hpp"
 #include "pinna/build.hpp"
+#include "../support/process.hpp"
 #include "test_util.hpp"
 
 namespace pinna {
@@ -80,6 +81,9 @@ TEST(Export, GltfAxesAreMetresAndYUp) {
 }
 
 TEST(Export, SameInputSameBytes) {
+  // Two default ears at final quality: minutes under the sanitizers, for a
+  // check of determinism that the plain build makes.
+  if (test::kSanitized) GTEST_SKIP() << "determinism is checked without the sanitizers";
   ExportModel a = defaultEar(), b = defaultEar();
   for (Format f : {Format::Glb, Format::Gltf, Format::Stl, Format::Obj, Format::Ply})
     EXPECT_EQ(encodeModel(a, f), encodeModel(b, f)) << static_cast<int>(f);
