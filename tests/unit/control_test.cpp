@@ -27,7 +27,7 @@ struct Target {
 
 // Single measures from low to high in their CIPIC range, and mixes of them:
 // targets the default ear reaches. What it cannot reach (d2 below about
-// 5.3 mm; d4 below about 9 mm, d7 with d6 or below about 4.2 mm, d8 below
+// 5.3 mm; d4 below 9 mm, not tried; d7 with d6 or below about 4.2 mm, d8 below
 // 7 mm, and d3 far from 3.5 mm + 0.4 * d6, where a final build's blend folds,
 // the fit stalls or the feature's travel ends) is listed in the README, not
 // hidden here.
