@@ -32,13 +32,19 @@ fs::path tempDir() {
   return d;
 }
 
+// The default ear at final quality; at preview under the sanitizers, where a
+// final build takes minutes and the writers' code is the same at either
+// quality (Models/ShippedModel.BuildsToAValidWatertightFile/ear builds the
+// final one there).
 ExportModel defaultEar() {
   Diagnostics d;
   EvalOptions opts;
   Scene s = evaluateFile(std::string(PINNA_SOURCE_DIR) + "/models/ear.ear", opts, d);
   EXPECT_FALSE(d.hasErrors()) << d.formatBrief();
   ExportModel m;
-  m.nodes = buildScene(s, BuildOptions{}, d);
+  BuildOptions bo;
+  if (test::kSanitized) bo.quality = Quality::Preview;
+  m.nodes = buildScene(s, bo, d);
   EXPECT_FALSE(d.hasErrors()) << d.formatBrief();
   return m;
 }
@@ -149,11 +155,13 @@ TEST(Export, BuildCommandWritesAtomicallyAndDeterministically) {
   fs::remove_all(dir);
   fs::create_directories(dir);
   std::string exe = PINNA_EXE, src = PINNA_SOURCE_DIR;
+  // Final quality, or preview under the sanitizers (see defaultEar).
+  std::string build = exe + (test::kSanitized ? " build --quality preview " : " build ");
   std::string out;
-  ASSERT_EQ(shell(exe + " build " + src + "/models/ear.ear -o " + (dir / "a.glb").string(), &out), 0) << out;
+  ASSERT_EQ(shell(build + src + "/models/ear.ear -o " + (dir / "a.glb").string(), &out), 0) << out;
   EXPECT_NE(out.find("wrote "), std::string::npos);
   EXPECT_NE(out.find(" 1 part, "), std::string::npos) << out;
-  ASSERT_EQ(shell(exe + " build " + src + "/models/ear.ear -o " + (dir / "b.glb").string()), 0);
+  ASSERT_EQ(shell(build + src + "/models/ear.ear -o " + (dir / "b.glb").string()), 0);
   EXPECT_EQ(test::readText((dir / "a.glb").string()), test::readText((dir / "b.glb").string()));
   for (const char* ext : {"stl", "obj", "ply", "gltf"})
     EXPECT_EQ(shell(exe + " build --quality preview " + src + "/models/ear.ear -o " + (dir / "c.").string() + ext), 0) << ext;

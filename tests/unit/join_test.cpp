@@ -532,7 +532,10 @@ TEST(Build, TheDefaultEarHasNoCreases) {
 }
 
 TEST(Build, TheLeftEarIsTheMirroredRightEar) {
-  Mesh right = buildModel("ear.ear"), left = buildModel("ear-left.ear");
+  // At preview under the sanitizers, where two final builds take minutes; the
+  // mirror is the same at either quality.
+  Quality q = test::kSanitized ? Quality::Preview : Quality::Final;
+  Mesh right = buildModel("ear.ear", q), left = buildModel("ear-left.ear", q);
   MeshStats r = meshStats(right), l = meshStats(left);
   ASSERT_TRUE(l.closed());
   EXPECT_GT(l.volume, 0);  // outward after the mirror

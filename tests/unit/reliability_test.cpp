@@ -337,7 +337,11 @@ TEST_P(ShippedModel, BuildsToAValidWatertightFile) {
   ASSERT_EQ(r.status, 0) << r.err;
   std::vector<fs::path> files = {glb};
   if (GetParam() == "ear.ear") {
-    ASSERT_EQ(test::runChild({"build", script.string(), "-o", stl.string()}).status, 0);
+    // The STL too; at preview under the sanitizers, where the final build
+    // above already ran every final stage and a second takes minutes.
+    std::vector<std::string> stlArgs = {"build", script.string(), "-o", stl.string()};
+    if (test::kSanitized) stlArgs.insert(stlArgs.end(), {"--quality", "preview"});
+    ASSERT_EQ(test::runChild(stlArgs).status, 0);
     files.push_back(stl);
   }
   // The Khronos validator: no errors, no warnings.
