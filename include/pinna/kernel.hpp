@@ -73,12 +73,13 @@ struct BlendOptions {
   double radius = 1;   // mm: the band on each side of the seam that is rounded
   bool fair = true;    // false: remesh the band only (preview quality)
 };
-enum class BlendStatus { Ok, NoSeam, TooWide, Failed };
+enum class BlendStatus { Ok, TooWide, Failed };
 
 /// Rounds the creases along `seam`: the faces within `radius` of it are
 /// remeshed to an edge length of radius / 4 (at least 0.1 mm), then the
 /// vertices within the band are faired with tangential continuity (CGAL PMP
-/// `fair`, continuity 1) while everything outside stays where it was.
+/// `fair`, continuity 1) while everything outside stays where it was. An
+/// empty seam (an input wholly inside the others) leaves the mesh as it is.
 BlendStatus blendSeam(Mesh& mesh, const std::vector<SeamSegment>& seam, const BlendOptions& opts,
                       std::string& error);
 

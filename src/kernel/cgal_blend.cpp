@@ -108,10 +108,9 @@ BlendStatus blendSeam(Mesh& mesh, const std::vector<SeamSegment>& seam, const Bl
                       std::string& error) {
   namespace PMP = CGAL::Polygon_mesh_processing;
   namespace params = CGAL::parameters;
-  if (seam.empty()) {
-    error = "the parts do not meet, so there is no seam to blend";
-    return BlendStatus::NoSeam;
-  }
+  // No seam: every input lies inside the others (parts that do not meet at
+  // all are refused by the join), so the union has no crease to round.
+  if (seam.empty()) return BlendStatus::Ok;
   SurfaceMesh sm;
   if (!kernel::toSurfaceMesh(mesh, sm)) {
     error = "the joined mesh is not a valid polygon mesh";

@@ -346,6 +346,30 @@ TEST(Join, PartsThatDoNotTouchAreAnError) {
   EXPECT_EQ(d.all()[0].range.begin.line, line);  // the statement that made 'far'
 }
 
+// A part wholly inside another meets it nowhere on the surface: a blend of
+// the two has no seam and nothing to round, and is their union (as the
+// default ear's raised concha floor is, inside the head).
+TEST(Join, ABlendWithAPartWhollyInsideIsTheirUnion) {
+  std::string src = crossing(4, 12, "round", "x") +
+                    "part small = scale(b, (0.2, 0.2, 0.2))\nexport a\nexport union(a, small)\n"
+                    "export blend(a, small, radius: 1 mm)\n";
+  src.replace(src.find("export x\n"), 9, "");
+  Diagnostics d;
+  std::vector<ExportNode> out = build(src, d);
+  ASSERT_EQ(out.size(), 3u) << d.formatBrief();
+  EXPECT_FALSE(d.hasErrors()) << d.formatBrief();
+  const Mesh &united = out[1].mesh, &blended = out[2].mesh;
+  ASSERT_EQ(blended.positions.size(), united.positions.size());
+  size_t moved = 0;
+  for (size_t i = 0; i < united.positions.size(); ++i) moved += blended.positions[i] != united.positions[i];
+  EXPECT_EQ(moved, 0u);
+  EXPECT_TRUE(blended.faceVerts == united.faceVerts);
+  MeshStats outer = meshStats(out[0].mesh), st = meshStats(blended);
+  EXPECT_TRUE(st.closed());
+  EXPECT_EQ(st.components, 1u);
+  EXPECT_NEAR(st.volume, outer.volume, 1e-4 * outer.volume);
+}
+
 TEST(Join, ABadInputIsReportedAtItsStatementWithTheCrimpAsCause) {
   std::string src = std::string(test::kTightBend) + R"(path straight {
   start (0, 0, -5)
