@@ -23,9 +23,10 @@
 //               section (more than kOutside out) that spans the canal
 //               (touching the helix behind and the tragus in front);
 //               theta2 is its angle to the head plane, d8 the depth below it
-//               of the deepest point of the section between those two
-//               touching points, down to 0.5 mm into the head plane (deeper
-//               is the canal's inside).
+//               of the deepest floor seen straight in from it between those
+//               two touching points; through the canal, the floor is the
+//               entrance's level (the landmark's, where the surface closes
+//               round it there, else the head plane's; grammar/README.md).
 // The concha's measures are found on the relief (the outermost surface seen
 // from the side, less a fitted plane) along straight profiles:
 //   d7          across the notch on the line from the landmark

@@ -238,12 +238,17 @@ std::optional<Rise> bowlWall(const Profile& p, double from, double prominence, d
 }
 
 // Where a profile that starts in the canal leaves it: past the samples at
-// the hole's level and the steep side of its rim.
+// the hole's level, the steep side of its rim, and the rest of the rim's
+// rise within kCanalRim of the hole: a floor raised around the canal (a
+// shallow cavum's) is the canal's rim, not a rise of its own.
+constexpr double kCanalRim = 2.5;  // mm
 double outOfCanal(const Profile& p, double holeLevel) {
   size_t i = 0;
   while (i < p.v.size() && p.v[i] < holeLevel + 0.5) ++i;
-  const size_t k = static_cast<size_t>(0.5 / Profile::kStep);
+  const size_t edge = i, k = static_cast<size_t>(0.5 / Profile::kStep);
   while (i + k < p.v.size() && p.v[i + k] - p.v[i] > 0.5) ++i;
+  const size_t rim = edge + static_cast<size_t>(kCanalRim / Profile::kStep);
+  while (i + 1 < p.v.size() && i < rim && p.v[i + 1] > p.v[i]) ++i;
   return p.pos(std::min(i, p.v.size() - 1));
 }
 
@@ -344,6 +349,34 @@ void measureConcha(const Mesh& mesh, double side, P2 c, double axisAngle,
 
 }  // namespace
 
+// Whether the surface closes around the canal entrance `c` just below its
+// level (kFloor / 2 in): in the section square to the head plane through it
+// (the plane x = c.x), the surface crosses that level within kMouth above it
+// and within kMouth below it, as the wall of a pit or of the canal would.
+constexpr double kMouth = 8.0;  // mm
+bool surroundsCanal(const Mesh& mesh, double side, const Vec3& c) {
+  const double level = side * c.y - kFloor / 2;
+  double above = 1e300, below = 1e300;
+  size_t at = 0;
+  for (int32_t n : mesh.faceSizes) {
+    std::vector<P2> crossing;  // (z, outward) where the face's edges cross the plane
+    for (int32_t i = 0; i < n; ++i) {
+      const Vec3& a = mesh.positions[static_cast<size_t>(mesh.faceVerts[at + static_cast<size_t>(i)])];
+      const Vec3& b = mesh.positions[static_cast<size_t>(mesh.faceVerts[at + static_cast<size_t>((i + 1) % n)])];
+      if ((a.x >= c.x) == (b.x >= c.x)) continue;
+      double t = (c.x - a.x) / (b.x - a.x);
+      crossing.push_back({a.z + t * (b.z - a.z), side * (a.y + t * (b.y - a.y))});
+    }
+    at += static_cast<size_t>(n);
+    if (crossing.size() != 2 || (crossing[0][1] >= level) == (crossing[1][1] >= level)) continue;
+    double t = (level - crossing[0][1]) / (crossing[1][1] - crossing[0][1]);
+    double dz = crossing[0][0] + t * (crossing[1][0] - crossing[0][0]) - c.z;
+    if (dz >= 0) above = std::min(above, dz);
+    else below = std::min(below, -dz);
+  }
+  return above <= kMouth && below <= kMouth;
+}
+
 bool measurePinna(const Mesh& mesh, const std::map<std::string, Vec3>& landmarks, Measurement& out,
                   std::string& error) {
   out = Measurement{};
@@ -404,10 +437,13 @@ bool measurePinna(const Mesh& mesh, const std::map<std::string, Vec3>& landmarks
     out.why[7] = out.why[9] = noCanal;
   } else {
     const Vec3 c = canal->second;
-    // The section counts down to kFloor past the canal entrance (or the head
-    // plane, if the entrance lies outside it): deeper is the canal itself,
-    // and a view into the canal ends at the entrance's level.
-    const double entranceOut = std::min(0.0, side * c.y), floorOut = entranceOut - kFloor;
+    // The section counts down to kFloor past the canal entrance: deeper is
+    // the canal itself, and a view into the canal ends at the entrance's
+    // level. An entrance outside the head plane (a shallow cavum's raised
+    // floor) counts only where the surface closes around it there; one that
+    // floats over an open bowl is taken down to the head plane.
+    const double entranceOut =
+        side * c.y <= 0 || surroundsCanal(mesh, side, c) ? side * c.y : 0.0, floorOut = entranceOut - kFloor;
     // The section in (x, side * y), outward positive: its segments, one per
     // face it crosses, and the points of the pinna only (more than kOutside
     // out: the head's own surface would otherwise carry the rim line past

@@ -138,6 +138,34 @@ TEST(Measure, TheConchaDepthIsTakenToTheFloorSeenFromTheRim) {
   }
 }
 
+// A shallow cavum's floor raised out of the head, 3 mm out, with the canal
+// entrance at its level: seen through the canal, the floor is the
+// entrance's level (5 mm under the rim line), where the floor closes round
+// the canal (a hole in it, 4 by 6 mm). Where the floor only has a slot the
+// length of the ear, the landmark floats over an open bowl, and the view
+// through it goes down to the head plane (8 mm).
+TEST(Measure, AConchaFloorRaisedRoundTheCanalIsItsDepth) {
+  auto rect = [](double x0, double x1, double z0, double z1) {
+    return std::vector<Vec2>{{x0, z0}, {x1, z0}, {x1, z1}, {x0, z1}};
+  };
+  for (bool hole : {true, false}) {
+    Mesh m = prism(rect(-15, -12, -20, 20), -8, -1.5);
+    m.append(prism(rect(5, 8, -20, 20), -8, -1.5));
+    m.append(prism(rect(-12, -4, -20, 20), -3, -1.5));
+    m.append(prism(rect(0, 5, -20, 20), -3, -1.5));
+    if (hole) {
+      m.append(prism(rect(-4, 0, -20, -3), -3, -1.5));
+      m.append(prism(rect(-4, 0, 3, 20), -3, -1.5));
+    }
+    m.append(prism({{-40, -45}, {30, -45}, {30, 45}, {-40, 45}}, 0.3, 20));
+    Measurement r;
+    std::string err;
+    ASSERT_TRUE(measurePinna(m, {{"canal_entrance", Vec3(-2, -3, 0)}}, r, err)) << err;
+    ASSERT_TRUE(r.value[7]) << hole;
+    EXPECT_NEAR(*r.value[7], hole ? 5.0 : 8.0, 0.01) << hole;
+  }
+}
+
 // A relief whose features sit where the answers are known: a plate 3 mm out
 // of the head plane (a right ear), the pinna axis vertical through the canal
 // at the origin. Across the axis run the crus of the helix (a ridge at z = 8)
@@ -204,6 +232,33 @@ double halfWay(double from, double dir, double floor, double top, bool alongAxis
     double h = alongAxis ? reliefHeight(line, s) : reliefHeight(s, line);
     if (h >= level) return s;
   }
+}
+
+// The plate with its features 4 mm higher and 3 mm further out, and the
+// canal cut through it at the origin (2.6 mm round), as in a shallow
+// cavum's raised floor: the floor rounds over into the canal (a quarter
+// circle 3 mm across), then drops straight; 4 mm of flat floor lie between
+// the canal's rim and the crus of the helix.
+double canalHoleHeight(double x, double z) {
+  const double r = std::hypot(x, z), edge = 2.6, round = 3;
+  if (r < edge) return -0.8;
+  double h = 3 + reliefHeight(x, z - 4);
+  if (r < edge + round) h -= round - std::sqrt(round * round - (edge + round - r) * (edge + round - r));
+  return h;
+}
+
+// Walking up the axis out of the canal, the rise from the hole to the floor
+// is the canal's rim: the first rise past it is still the crus of the helix.
+TEST(Measure, TheFloorRoundTheCanalIsNotTheCrusOfTheHelix) {
+  Mesh plate = reliefPlate(canalHoleHeight);
+  std::map<std::string, Vec3> marks = plateMarks();
+  marks["incisure_back"].z += 4, marks["incisure_front"].z += 4;
+  Measurement m;
+  std::string err;
+  ASSERT_TRUE(measurePinna(plate, marks, m, err)) << err;
+  ASSERT_TRUE(m.value[0] && m.value[1]) << m.why[0] << m.why[1];
+  EXPECT_NEAR(*m.value[0], 18, 0.25);
+  EXPECT_NEAR(*m.value[1], 7, 0.25);
 }
 
 TEST(Measure, TheConchasFeaturesAreFoundWhereTheyAre) {
