@@ -28,7 +28,7 @@ struct Target {
 // Single measures from low to high in their CIPIC range, and mixes of them:
 // targets the default ear reaches. What it cannot reach (d2 below about
 // 5.3 mm; d4 below 9 mm, not tried; d7 with d6 or below about 4.2 mm, d8 below
-// 7 mm, and d3 far from 3.5 mm + 0.4 * d6, where a final build's blend folds,
+// about 4 mm, and d3 far from 3.5 mm + 0.4 * d6, where a final build's blend folds,
 // the fit stalls or the feature's travel ends) is listed in the README, not
 // hidden here.
 const std::vector<Target>& targets() {
@@ -58,7 +58,7 @@ const std::vector<Target>& targets() {
       {"large_pose", {{"d5", 67}, {"d6", 31}, {"theta1", 20}, {"theta2", 30}}},
       {"small_ear_tall_cavum", {{"d5", 61}, {"d1", 20}}},
       {"tall_cavum_and_fossa", {{"d1", 20}, {"d4", 16}}},
-      {"shallow_concha", {{"d8", 7.8}}},
+      {"shallow_concha", {{"d8", 5.5}}},
       {"deep_concha", {{"d8", 12}}},
       {"tall_ear_deep_concha", {{"d5", 70}, {"d8", 12}}},
       {"flared_deep_concha", {{"theta2", 34}, {"d8", 11}}},
