@@ -347,8 +347,6 @@ void measureConcha(const Mesh& mesh, double side, P2 c, double axisAngle,
   }
 }
 
-}  // namespace
-
 // Whether the surface closes around the canal entrance `c` just below its
 // level (kFloor / 2 in): in the section square to the head plane through it
 // (the plane x = c.x), the surface crosses that level within kMouth above it
@@ -376,6 +374,8 @@ bool surroundsCanal(const Mesh& mesh, double side, const Vec3& c) {
   }
   return above <= kMouth && below <= kMouth;
 }
+
+}  // namespace
 
 bool measurePinna(const Mesh& mesh, const std::map<std::string, Vec3>& landmarks, Measurement& out,
                   std::string& error) {
