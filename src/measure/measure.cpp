@@ -347,6 +347,30 @@ void measureConcha(const Mesh& mesh, double side, P2 c, double axisAngle,
   }
 }
 
+// The mesh's section by the plane where coordinate `axis` (0: x, 2: z) is
+// `at`: one segment per face it crosses, its ends as (the other lateral
+// coordinate, side * y), outward positive. A vertex on the plane counts as
+// above it, so a face the plane crosses has exactly two crossing edges.
+std::vector<std::array<P2, 2>> sectionAt(const Mesh& mesh, int axis, double at, double side) {
+  std::vector<std::array<P2, 2>> out;
+  const int other = 2 - axis;
+  size_t first = 0;
+  for (int32_t n : mesh.faceSizes) {
+    std::vector<P2> crossing;
+    for (int32_t i = 0; i < n; ++i) {
+      const Vec3& a = mesh.positions[static_cast<size_t>(mesh.faceVerts[first + static_cast<size_t>(i)])];
+      const Vec3& b = mesh.positions[static_cast<size_t>(mesh.faceVerts[first + static_cast<size_t>((i + 1) % n)])];
+      if ((a[axis] >= at) == (b[axis] >= at)) continue;
+      double t = (at - a[axis]) / (b[axis] - a[axis]);
+      Vec3 p = a + t * (b - a);
+      crossing.push_back({p[other], side * p.y});
+    }
+    first += static_cast<size_t>(n);
+    if (crossing.size() == 2) out.push_back({crossing[0], crossing[1]});
+  }
+  return out;
+}
+
 // Whether the surface closes around the canal entrance `c` just below its
 // level (kFloor / 2 in): in the section square to the head plane through it
 // (the plane x = c.x), the surface crosses that level within kMouth above it
@@ -355,20 +379,10 @@ constexpr double kMouth = 8.0;  // mm
 bool surroundsCanal(const Mesh& mesh, double side, const Vec3& c) {
   const double level = side * c.y - kFloor / 2;
   double above = 1e300, below = 1e300;
-  size_t at = 0;
-  for (int32_t n : mesh.faceSizes) {
-    std::vector<P2> crossing;  // (z, outward) where the face's edges cross the plane
-    for (int32_t i = 0; i < n; ++i) {
-      const Vec3& a = mesh.positions[static_cast<size_t>(mesh.faceVerts[at + static_cast<size_t>(i)])];
-      const Vec3& b = mesh.positions[static_cast<size_t>(mesh.faceVerts[at + static_cast<size_t>((i + 1) % n)])];
-      if ((a.x >= c.x) == (b.x >= c.x)) continue;
-      double t = (c.x - a.x) / (b.x - a.x);
-      crossing.push_back({a.z + t * (b.z - a.z), side * (a.y + t * (b.y - a.y))});
-    }
-    at += static_cast<size_t>(n);
-    if (crossing.size() != 2 || (crossing[0][1] >= level) == (crossing[1][1] >= level)) continue;
-    double t = (level - crossing[0][1]) / (crossing[1][1] - crossing[0][1]);
-    double dz = crossing[0][0] + t * (crossing[1][0] - crossing[0][0]) - c.z;
+  for (const std::array<P2, 2>& s : sectionAt(mesh, 0, c.x, side)) {  // (z, outward)
+    if ((s[0][1] >= level) == (s[1][1] >= level)) continue;
+    double t = (level - s[0][1]) / (s[1][1] - s[0][1]);
+    double dz = s[0][0] + t * (s[1][0] - s[0][0]) - c.z;
     if (dz >= 0) above = std::min(above, dz);
     else below = std::min(below, -dz);
   }
@@ -450,23 +464,10 @@ bool measurePinna(const Mesh& mesh, const std::map<std::string, Vec3>& landmarks
     // the tragus).
     std::vector<std::array<P2, 2>> pieces;
     std::vector<P2> rims;
-    size_t at = 0;
-    for (int32_t n : mesh.faceSizes) {
-      std::vector<P2> crossing;
-      for (int32_t i = 0; i < n; ++i) {
-        const Vec3& a = mesh.positions[static_cast<size_t>(mesh.faceVerts[at + static_cast<size_t>(i)])];
-        const Vec3& b = mesh.positions[static_cast<size_t>(mesh.faceVerts[at + static_cast<size_t>((i + 1) % n)])];
-        // A vertex on the plane counts as above it, so a face the plane
-        // crosses has exactly two crossing edges.
-        if ((a.z >= c.z) == (b.z >= c.z)) continue;
-        double t = (c.z - a.z) / (b.z - a.z);
-        Vec3 p = a + t * (b - a);
-        crossing.push_back({p.x, side * p.y});
-        if (side * p.y > kOutside) rims.push_back({p.x, side * p.y});
-      }
-      if (crossing.size() == 2 && std::max(crossing[0][1], crossing[1][1]) > floorOut)
-        pieces.push_back({crossing[0], crossing[1]});
-      at += static_cast<size_t>(n);
+    for (const std::array<P2, 2>& s : sectionAt(mesh, 2, c.z, side)) {
+      for (const P2& p : s)
+        if (p[1] > kOutside) rims.push_back(p);
+      if (std::max(s[0][1], s[1][1]) > floorOut) pieces.push_back(s);
     }
     // The rim line: the edge of the pinna's hull on the outer side whose
     // span in x holds the canal.
