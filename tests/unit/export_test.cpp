@@ -102,8 +102,10 @@ TEST(Export, GlbRoundTripsAndStlCountsTriangles) {
   ASSERT_TRUE(writeFileAtomic((dir / "rt.glb").string(), encodeModel(m, Format::Glb), err)) << err;
   Mesh back;
   ASSERT_TRUE(readGltf((dir / "rt.glb").string(), back, err)) << err;
+  // The writers store floats: faces whose corners round together (slivers
+  // of a preview's unsmoothed joins) are not written.
   size_t tris = 0;
-  for (const ExportNode& n : m.nodes) tris += triangulated(n.mesh).faceSizes.size();
+  for (const ExportNode& n : m.nodes) tris += triangulated(weldedAsFloat(n.mesh)).faceSizes.size();
   EXPECT_EQ(back.faceSizes.size(), tris);
   EXPECT_EQ(back.partNames.size(), m.nodes.size());
   std::string stl = encodeModel(m, Format::Stl);
