@@ -409,7 +409,10 @@ TEST(Fit, TheEarMeasuresAsAskedWithinTolerance) {
   };
   const Target targets[] = {{64.2, 29.1, 23.9}, {70, 33, 30}, {57.5, 26, 12}, {75, 31, 35}, {60, 34, 18}, {68, 24, 8}};
   const std::string ear = std::string(PINNA_SOURCE_DIR) + "/models/ear.ear";
-  for (const Target& t : targets) {
+  // Under the sanitizers, where each fit takes half a minute, the first two.
+  const size_t count = test::kSanitized ? 2 : std::size(targets);
+  for (size_t k = 0; k < count; ++k) {
+    const Target& t = targets[k];
     SCOPED_TRACE(testing::Message() << t.d5 << " " << t.d6 << " " << t.theta1);
     Diagnostics d;
     FitResult r;
