@@ -359,10 +359,7 @@ TEST(Join, ABlendWithAPartWhollyInsideIsTheirUnion) {
   ASSERT_EQ(out.size(), 3u) << d.formatBrief();
   EXPECT_FALSE(d.hasErrors()) << d.formatBrief();
   const Mesh &united = out[1].mesh, &blended = out[2].mesh;
-  ASSERT_EQ(blended.positions.size(), united.positions.size());
-  size_t moved = 0;
-  for (size_t i = 0; i < united.positions.size(); ++i) moved += blended.positions[i] != united.positions[i];
-  EXPECT_EQ(moved, 0u);
+  EXPECT_TRUE(blended.positions == united.positions);
   EXPECT_TRUE(blended.faceVerts == united.faceVerts);
   MeshStats outer = meshStats(out[0].mesh), st = meshStats(blended);
   EXPECT_TRUE(st.closed());
