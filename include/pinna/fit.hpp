@@ -5,8 +5,10 @@
 // built surface measures (measure.hpp) as the targets ask. Each step builds
 // at preview quality and measures; steps are Broyden's: the first moves each
 // param by its own error, later ones learn how the measures move together.
-// For a final-quality output the fit then goes on with final builds, which
-// measure a little differently, from where the preview steps left it.
+// For a final-quality output the fit then polishes: a final build measures
+// the preview of the same params plus an offset that changes slowly, so
+// preview steps aim at the targets less that offset, and a final build
+// checks each round.
 #pragma once
 
 #include <map>
@@ -27,7 +29,8 @@ struct FitOptions {
   int maxSteps = 12;        // preview builds
   int threads = 0;
   Quality quality = Quality::Preview;  // Final: then polish with final builds
-  int finalSteps = 3;       // final builds after the first, at most
+  int finalSteps = 4;       // final builds after the first, at most
+  int polishSteps = 4;      // preview builds in each polish round, at most
 };
 
 struct FitResult {

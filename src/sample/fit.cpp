@@ -113,14 +113,16 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
     else out.unmeasured.push_back(kMeasureNames[static_cast<size_t>(i)]);
   }
   const auto n = static_cast<Eigen::Index>(fit.size());
-  auto residual = [&](const Measurement& mm) {
-    Eigen::VectorXd r(n);
-    for (Eigen::Index k = 0; k < n; ++k) {
-      int i = fit[static_cast<size_t>(k)];
-      r[k] = *mm.value[static_cast<size_t>(i)] - targets.at(i);
-    }
-    return r;
+  // What the steps aim at: the targets, or during the final polish the
+  // targets less what the final build measures beyond the preview.
+  Eigen::VectorXd goal(n);
+  for (Eigen::Index k = 0; k < n; ++k) goal[k] = targets.at(fit[static_cast<size_t>(k)]);
+  auto measured = [&](const Measurement& mm) {
+    Eigen::VectorXd v(n);
+    for (Eigen::Index k = 0; k < n; ++k) v[k] = *mm.value[static_cast<size_t>(fit[static_cast<size_t>(k)])];
+    return v;
   };
+  auto residual = [&](const Measurement& mm) -> Eigen::VectorXd { return measured(mm) - goal; };
   Eigen::MatrixXd jacobian = Eigen::MatrixXd::Identity(n, n);  // d measured / d param
   Eigen::VectorXd x(n), r = residual(m);
   for (Eigen::Index k = 0; k < n; ++k) x[k] = param[fit[static_cast<size_t>(k)]];
@@ -131,12 +133,12 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
   // send the step away. The region is kept per param: one that would leave
   // it stops at its edge, and the others are solved again for their own
   // measures with it held there, so the rest of the fit goes on.
-  auto tolerance = [&](Eigen::Index k) {
+  auto toleranceAt = [&](Eigen::Index k, bool polishing) {
     int i = fit[static_cast<size_t>(k)];
-    const bool polishing = quality == Quality::Final;
     return i >= 8 ? (polishing ? opts.finalAngleTolerance : opts.angleTolerance)
                   : (polishing ? opts.finalLengthTolerance : opts.lengthTolerance) * std::abs(targets.at(i));
   };
+  auto tolerance = [&](Eigen::Index k) { return toleranceAt(k, quality == Quality::Final); };
   auto close = [&](const Eigen::VectorXd& res) {
     for (Eigen::Index k = 0; k < n; ++k)
       if (std::abs(res[k]) > tolerance(k)) return false;
@@ -224,6 +226,7 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
   // Preview and final builds measure a little differently (fairing and
   // subdivision round the features off): polish at the output's quality.
   if (opts.quality == Quality::Final && n > 0) {
+    Measurement previewAt = m;  // the preview at x
     quality = Quality::Final;
     Measurement fm;
     Diagnostics attempt;
@@ -241,21 +244,96 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
     const Eigen::VectorXd from = x;
     const std::vector<Eigen::VectorXd> back = {start + (from - start) * 0.5, start + (from - start) * 0.25, start,
                                                start + (own - start) * 0.5, own};
+    bool walked = false;
     for (size_t b = 0; b < back.size() && !finalBuilt; ++b) {
       x = back[b];
+      walked = true;
       for (Eigen::Index k = 0; k < n; ++k) param[fit[static_cast<size_t>(k)]] = x[k];
       Diagnostics again;
       finalBuilt = build(fm, again);
       if (finalBuilt && b >= 3) out.homeward = std::max(out.homeward, b == 3 ? 0.5 : 1.0);
     }
     if (finalBuilt) {
-      m = fm;
       take();
-      r = residual(fm);
-      out.converged = close(r);
-      int polish = opts.finalSteps;
-      while (!out.converged && polish > 0)
-        if (!stepOnce(polish)) break;
+      Built best = std::move(taken);
+      Eigen::VectorXd bestX = x;
+      Measurement bestM = fm;
+      auto finalMerit = [&](const Measurement& mm) {
+        const Eigen::VectorXd e = measured(mm) - start;
+        double sum = 0;
+        for (Eigen::Index k = 0; k < n; ++k) sum += (e[k] / toleranceAt(k, true)) * (e[k] / toleranceAt(k, true));
+        return sum;
+      };
+      auto finalClose = [&](const Measurement& mm) {
+        const Eigen::VectorXd e = measured(mm) - start;
+        for (Eigen::Index k = 0; k < n; ++k)
+          if (std::abs(e[k]) > toleranceAt(k, true)) return false;
+        return true;
+      };
+      out.converged = finalClose(fm);
+      // The preview the polish starts from must be of the params the final
+      // build was of: after a walk back it is built again.
+      quality = Quality::Preview;
+      bool havePreview = !walked;
+      if (!out.converged && walked) {
+        Diagnostics quiet;
+        havePreview = build(previewAt, quiet);
+      }
+      // The polish. A final build measures about what the preview of the
+      // same params measures, plus an offset that changes slowly with them
+      // (fairing and subdivision round the features off). Each round has
+      // two places to try: where the cheap preview steps lead when aimed at
+      // the targets less that offset, and one step of the preview's
+      // Jacobian from the final build's own errors. A final build at the
+      // first, then halfway to it, then the same for the second, until one
+      // is closer to the targets than the best final build so far; that one
+      // is kept.
+      int finals = opts.finalSteps;
+      while (havePreview && !out.converged && finals > 0) {
+        goal = start - (measured(bestM) - measured(previewAt));
+        x = bestX, m = previewAt, r = residual(previewAt);
+        int previews = opts.polishSteps;
+        while (!close(r) && previews > 0)
+          if (!stepOnce(previews)) break;
+        std::vector<Eigen::VectorXd> steps;
+        std::vector<Measurement> previewOf;  // of the full step
+        std::vector<bool> known;             // whether previewOf is built
+        if (x != bestX) steps.push_back(x - bestX), previewOf.push_back(m), known.push_back(true);
+        r = measured(bestM) - start;
+        quality = Quality::Final;  // the Jacobian's step is bounded by the final tolerances
+        x = bestX;
+        const Eigen::VectorXd linear = bounded(-jacobian.fullPivLu().solve(r));
+        quality = Quality::Preview;
+        if (linear.norm() > 0) steps.push_back(linear), previewOf.push_back(Measurement{}), known.push_back(false);
+        bool better = false;
+        for (size_t c = 0; c < steps.size() && !better; ++c)
+          for (int half = 0; half < 2 && finals > 0 && !better; ++half) {
+            --finals;
+            x = bestX + steps[c] * (half ? 0.5 : 1.0);
+            for (Eigen::Index k = 0; k < n; ++k) param[fit[static_cast<size_t>(k)]] = x[k];
+            quality = Quality::Final;
+            Diagnostics again;
+            Measurement cm;
+            const bool built = build(cm, again);
+            quality = Quality::Preview;
+            if (!built || finalMerit(cm) >= finalMerit(bestM)) continue;
+            better = true;
+            take();
+            best = std::move(taken);
+            bestM = cm;
+            // The next round's offset needs the preview of these params.
+            Measurement stepped = previewOf[c];
+            Diagnostics quiet;
+            if ((half || !known[c]) && !build(stepped, quiet)) finals = 0;
+            bestX = x, previewAt = stepped;
+          }
+        if (!better) break;
+        out.converged = finalClose(bestM);
+      }
+      quality = Quality::Final;
+      out.converged = finalClose(bestM);
+      x = bestX, m = bestM, taken = std::move(best);
+      for (Eigen::Index k = 0; k < n; ++k) param[fit[static_cast<size_t>(k)]] = x[k];
     }
   }
   out.measured = m;

@@ -529,6 +529,61 @@ TEST(Fit, AFinalBuildThatFailsAtTheFittedValuesIsWalkedTowardTheScriptsOwn) {
   EXPECT_GT(r.timings.blend, 0.0);  // a final build's stage times
 }
 
+TEST(Fit, TheFinalPolishAimsThePreviewPastWhatSmoothingTakesOff) {
+  // A disc d5 across and 4 mm thick, its rim a polygon of 12 sides,
+  // smoothed at final quality: subdivision draws the corners in toward the
+  // smooth curve they control, so the final disc measures about 4% less
+  // across than its preview, beyond the polish's 1.5%. The preview steps
+  // reach 25 mm first; the polish must aim them past it by what the
+  // smoothing takes off.
+  const std::string src = std::string("param d5 = 30 mm\n") + test::kDisc +
+                          "path thick {\n start (0, -8 mm, 0)\n line (0, -4 mm, 0)\n}\n"
+                          "part plate = sweep thick {\n samples 12\n between 1\n up (0, 0, 1)\n cap flat\n"
+                          " key 0 disc(d5 / 2)\n key 1 disc(d5 / 2)\n}\n"
+                          "export smooth(plate, level: 2)\n";
+  fs::path file = fs::path(PINNA_BUILD_DIR) / "test-out" / "fit-polish.ear";
+  fs::create_directories(file.parent_path());
+  std::ofstream(file) << src;
+  auto measureAt = [&](const std::string& d5, Quality q, std::vector<ExportNode>& nodes) {
+    EvalOptions asked;
+    asked.defines = {{"d5", d5}};
+    Diagnostics d;
+    Scene s = evaluateFile(file.string(), asked, d);
+    BuildOptions bo;
+    bo.quality = q;
+    nodes = buildScene(s, bo, d);
+    EXPECT_EQ(nodes.size(), 1u) << d.formatBrief();
+    Measurement m;
+    std::string err;
+    EXPECT_TRUE(!nodes.empty() && measurePinna(nodes[0].mesh, placedLandmarks(s), m, err)) << err;
+    return m.value[4].value_or(0.0);
+  };
+  std::vector<ExportNode> nodes;
+  const double preview = measureAt("25 mm", Quality::Preview, nodes);
+  const double final = measureAt("25 mm", Quality::Final, nodes);
+  EXPECT_NEAR(preview, 25.0, 0.1);
+  EXPECT_LT(final, 25.0 * (1 - 0.02)) << "the smoothing should take off more than the polish's tolerance";
+  FitOptions fo;
+  fo.quality = Quality::Final;
+  Diagnostics d;
+  FitResult r;
+  ASSERT_TRUE(fitToMeasures(file.string(), EvalOptions{}, {{4, 25.0}}, fo, r, d)) << d.formatBrief();
+  EXPECT_TRUE(r.converged);
+  EXPECT_LE(r.finalBuilds, 2);  // the first final build, then one round
+  ASSERT_TRUE(r.measured.value[4]);
+  EXPECT_NEAR(*r.measured.value[4], 25.0, 0.015 * 25.0);
+  ASSERT_EQ(r.defines.size(), 1u);
+  EXPECT_GT(std::stod(r.defines[0].value), 25.0 + 0.5);
+  // What it hands out is the final build of the params it hands out, and
+  // measures what it reports.
+  std::vector<ExportNode> rebuilt;
+  EXPECT_DOUBLE_EQ(measureAt(r.defines[0].value, Quality::Final, rebuilt), *r.measured.value[4]);
+  ASSERT_EQ(r.nodes.size(), 1u);
+  ASSERT_EQ(rebuilt.size(), 1u);
+  EXPECT_TRUE(r.nodes[0].mesh.positions == rebuilt[0].mesh.positions);
+  EXPECT_TRUE(r.nodes[0].mesh.faceVerts == rebuilt[0].mesh.faceVerts);
+}
+
 TEST(Fit, TargetsFromTheCommandLineAreTheOverriddenMeasureParams) {
   Diagnostics d;
   std::string src = "param d5 = 64 mm\nparam theta1 = 20 deg\nparam width = 3 mm\n";
