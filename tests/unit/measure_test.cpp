@@ -402,6 +402,20 @@ TEST(Measure, ABuiltFileMeasuresLikeItsScript) {
 namespace pinna {
 namespace {
 
+// A plate: a disc d5 across swept along `path`, its rim `samples` round.
+std::string discPlate(const char* path, int samples) {
+  return std::string("part plate = sweep ") + path + " {\n samples " + std::to_string(samples) +
+         "\n between 1\n up (0, 0, 1)\n cap flat\n key 0 disc(d5 / 2)\n key 1 disc(d5 / 2)\n}\n";
+}
+
+// Writes a script under the build's test output; returns its path.
+std::string writeScript(const std::string& name, const std::string& src) {
+  fs::path file = fs::path(PINNA_BUILD_DIR) / "test-out" / name;
+  fs::create_directories(file.parent_path());
+  std::ofstream(file) << src;
+  return file.string();
+}
+
 // Fitting: targets inside the CIPIC range for the measures the ear follows.
 TEST(Fit, TheEarMeasuresAsAskedWithinTolerance) {
   struct Target {
@@ -433,9 +447,7 @@ TEST(Fit, AskedValuesThatDoNotBuildStartTheFitTowardTheScriptsOwn) {
   // A plate d5 tall with a post across it at z = 16.5..19.5 mm: a plate
   // shorter than 33 mm does not reach the post, and the union fails.
   const std::string src = test::plateAndPost("40 mm", "18 mm");
-  fs::path file = fs::path(PINNA_BUILD_DIR) / "test-out" / "fit-homeward.ear";
-  fs::create_directories(file.parent_path());
-  std::ofstream(file) << src;
+  const fs::path file = writeScript("fit-homeward.ear", src);
   EvalOptions asked;
   asked.defines = {{"d5", "30 mm"}};
   Diagnostics first;
@@ -478,13 +490,9 @@ TEST(Fit, AFinalBuildThatFailsAtTheFittedValuesIsWalkedTowardTheScriptsOwn) {
                           "path through {\n start (0, -12 mm, 0)\n line (0, 0, 0)\n}\n"
                           "path thick {\n start (0, -6.4 mm, 0)\n line (0, -5.6 mm, 0)\n}\n"
                           "part rod = sweep through {\n samples 24\n between 4\n up (0, 0, 1)\n cap flat\n"
-                          " key 0 disc(4 mm)\n key 1 disc(4 mm)\n}\n"
-                          "part plate = sweep thick {\n samples 128\n between 1\n up (0, 0, 1)\n cap flat\n"
-                          " key 0 disc(d5 / 2)\n key 1 disc(d5 / 2)\n}\n"
-                          "export blend(rod, plate, radius: 5 mm)\n";
-  fs::path file = fs::path(PINNA_BUILD_DIR) / "test-out" / "fit-final-homeward.ear";
-  fs::create_directories(file.parent_path());
-  std::ofstream(file) << src;
+                          " key 0 disc(4 mm)\n key 1 disc(4 mm)\n}\n" +
+                          discPlate("thick", 128) + "export blend(rod, plate, radius: 5 mm)\n";
+  const fs::path file = writeScript("fit-final-homeward.ear", src);
   auto buildAt = [&](const std::string& d5, Quality q, Diagnostics& d) {
     EvalOptions asked;
     asked.defines = {{"d5", d5}};
@@ -537,13 +545,9 @@ TEST(Fit, TheFinalPolishAimsThePreviewPastWhatSmoothingTakesOff) {
   // reach 25 mm first; the polish must aim them past it by what the
   // smoothing takes off.
   const std::string src = std::string("param d5 = 30 mm\n") + test::kDisc +
-                          "path thick {\n start (0, -8 mm, 0)\n line (0, -4 mm, 0)\n}\n"
-                          "part plate = sweep thick {\n samples 12\n between 1\n up (0, 0, 1)\n cap flat\n"
-                          " key 0 disc(d5 / 2)\n key 1 disc(d5 / 2)\n}\n"
-                          "export smooth(plate, level: 2)\n";
-  fs::path file = fs::path(PINNA_BUILD_DIR) / "test-out" / "fit-polish.ear";
-  fs::create_directories(file.parent_path());
-  std::ofstream(file) << src;
+                          "path thick {\n start (0, -8 mm, 0)\n line (0, -4 mm, 0)\n}\n" +
+                          discPlate("thick", 12) + "export smooth(plate, level: 2)\n";
+  const fs::path file = writeScript("fit-polish.ear", src);
   auto measureAt = [&](const std::string& d5, Quality q, std::vector<ExportNode>& nodes) {
     EvalOptions asked;
     asked.defines = {{"d5", d5}};
