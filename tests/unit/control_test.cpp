@@ -27,8 +27,8 @@ struct Target {
 
 // Single measures from low to high in their CIPIC range, and mixes of them:
 // targets the default ear reaches. What it cannot reach (d2 below about
-// 5.3 mm; d4 below 9 mm, not tried; d7 with d6 or below about 4.2 mm, d8 below
-// about 4 mm, and d3 far from 3.5 mm + 0.4 * d6, where a final build's blend folds,
+// 5.3 mm; d4 below 9 mm, not tried; d7 with d6 or below about 4.2 mm, and d3
+// far from 3.5 mm + 0.4 * d6, where a final build's blend folds,
 // the fit stalls or the feature's travel ends) is listed in the README, not
 // hidden here.
 const std::vector<Target>& targets() {
@@ -59,6 +59,7 @@ const std::vector<Target>& targets() {
       {"small_ear_tall_cavum", {{"d5", 61}, {"d1", 20}}},
       {"tall_cavum_and_fossa", {{"d1", 20}, {"d4", 16}}},
       {"shallow_concha", {{"d8", 5.5}}},
+      {"shallowest_concha", {{"d8", 3.65}}},  // CIPIC's smallest
       {"deep_concha", {{"d8", 12}}},
       {"tall_ear_deep_concha", {{"d5", 70}, {"d8", 12}}},
       {"flared_deep_concha", {{"theta2", 34}, {"d8", 11}}},
