@@ -139,11 +139,19 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
                   : (polishing ? opts.finalLengthTolerance : opts.lengthTolerance) * std::abs(targets.at(i));
   };
   auto tolerance = [&](Eigen::Index k) { return toleranceAt(k, quality == Quality::Final); };
-  auto close = [&](const Eigen::VectorXd& res) {
+  // Whether every error is within its tolerance, and the sum of the squared
+  // errors, each in its tolerance: at the current quality's, or the polish's.
+  auto within = [&](const Eigen::VectorXd& res, bool polishing) {
     for (Eigen::Index k = 0; k < n; ++k)
-      if (std::abs(res[k]) > tolerance(k)) return false;
+      if (std::abs(res[k]) > toleranceAt(k, polishing)) return false;
     return true;
   };
+  auto meritAt = [&](const Eigen::VectorXd& res, bool polishing) {
+    double sum = 0;
+    for (Eigen::Index k = 0; k < n; ++k) sum += std::pow(res[k] / toleranceAt(k, polishing), 2);
+    return sum;
+  };
+  auto close = [&](const Eigen::VectorXd& res) { return within(res, quality == Quality::Final); };
   auto bounded = [&](Eigen::VectorXd step) {
     if (!step.allFinite()) step = -r;
     std::vector<bool> held(static_cast<size_t>(n), false);
@@ -185,11 +193,7 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
     // A step must not make the ear worse: a measure that jumps (its feature
     // found somewhere else, or gone) would also teach the Jacobian nonsense.
     // Such a step, like one that does not build, is halved and tried again.
-    auto merit = [&](const Eigen::VectorXd& res) {
-      double sum = 0;
-      for (Eigen::Index k = 0; k < n; ++k) sum += (res[k] / tolerance(k)) * (res[k] / tolerance(k));
-      return sum;
-    };
+    auto merit = [&](const Eigen::VectorXd& res) { return meritAt(res, quality == Quality::Final); };
     Measurement nm;
     Eigen::VectorXd nr;
     bool built = false;
@@ -258,18 +262,8 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
       Built best = std::move(taken);
       Eigen::VectorXd bestX = x;
       Measurement bestM = fm;
-      auto finalMerit = [&](const Measurement& mm) {
-        const Eigen::VectorXd e = measured(mm) - start;
-        double sum = 0;
-        for (Eigen::Index k = 0; k < n; ++k) sum += (e[k] / toleranceAt(k, true)) * (e[k] / toleranceAt(k, true));
-        return sum;
-      };
-      auto finalClose = [&](const Measurement& mm) {
-        const Eigen::VectorXd e = measured(mm) - start;
-        for (Eigen::Index k = 0; k < n; ++k)
-          if (std::abs(e[k]) > toleranceAt(k, true)) return false;
-        return true;
-      };
+      auto finalMerit = [&](const Measurement& mm) { return meritAt(measured(mm) - start, true); };
+      auto finalClose = [&](const Measurement& mm) { return within(measured(mm) - start, true); };
       out.converged = finalClose(fm);
       // The preview the polish starts from must be of the params the final
       // build was of: after a walk back it is built again.
