@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 namespace pinna {
 
@@ -290,15 +291,14 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
         while (!close(r) && previews > 0)
           if (!stepOnce(previews)) break;
         std::vector<Eigen::VectorXd> steps;
-        std::vector<Measurement> previewOf;  // of the full step
-        std::vector<bool> known;             // whether previewOf is built
-        if (x != bestX) steps.push_back(x - bestX), previewOf.push_back(m), known.push_back(true);
+        std::vector<std::optional<Measurement>> previewOf;  // of the full step, when built
+        if (x != bestX) steps.push_back(x - bestX), previewOf.push_back(m);
         r = measured(bestM) - start;
         quality = Quality::Final;  // the Jacobian's step is bounded by the final tolerances
         x = bestX;
         const Eigen::VectorXd linear = bounded(-jacobian.fullPivLu().solve(r));
         quality = Quality::Preview;
-        if (linear.norm() > 0) steps.push_back(linear), previewOf.push_back(Measurement{}), known.push_back(false);
+        if (linear.norm() > 0) steps.push_back(linear), previewOf.push_back(std::nullopt);
         bool better = false;
         for (size_t c = 0; c < steps.size() && !better; ++c)
           for (int half = 0; half < 2 && finals > 0 && !better; ++half) {
@@ -316,9 +316,9 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
             best = std::move(taken);
             bestM = cm;
             // The next round's offset needs the preview of these params.
-            Measurement stepped = previewOf[c];
+            Measurement stepped = previewOf[c].value_or(Measurement{});
             Diagnostics quiet;
-            if ((half || !known[c]) && !build(stepped, quiet)) finals = 0;
+            if ((half || !previewOf[c]) && !build(stepped, quiet)) finals = 0;
             bestX = x, previewAt = stepped;
           }
         if (!better) break;

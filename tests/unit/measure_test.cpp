@@ -542,8 +542,10 @@ TEST(Fit, TheFinalPolishAimsThePreviewPastWhatSmoothingTakesOff) {
   // smoothed at final quality: subdivision draws the corners in toward the
   // smooth curve they control, so the final disc measures about 4% less
   // across than its preview, beyond the polish's 1.5%. The preview steps
-  // reach 25 mm first; the polish must aim them past it by what the
-  // smoothing takes off.
+  // reach 25 mm first; the polish must go past it by what the smoothing
+  // takes off, and hand out the final build of the params it hands out.
+  // (A pure offset is closed by either of the polish's two ways, so this
+  // guards the polish's result and bookkeeping, not which way wins.)
   const std::string src = std::string("param d5 = 30 mm\n") + test::kDisc +
                           "path thick {\n start (0, -8 mm, 0)\n line (0, -4 mm, 0)\n}\n" +
                           discPlate("thick", 12) + "export smooth(plate, level: 2)\n";
