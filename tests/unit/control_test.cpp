@@ -27,10 +27,11 @@ struct Target {
 
 // Single measures from low to high in their CIPIC range, and mixes of them:
 // targets the default ear reaches. What it cannot reach (d2 below about
-// 5.3 mm; d4 below 9 mm, not tried; d7 with d6 or below about 4.2 mm, and d3
-// far from 3.5 mm + 0.4 * d6, where a final build's blend folds,
-// the fit stalls or the feature's travel ends) is listed in the README, not
-// hidden here.
+// 5.3 mm; d4 below 9 mm, not tried; d7 from about 6.0 to 6.9 mm, where the
+// notch's back wall changes shape at once and the measure jumps, or above
+// about 7 mm; d3 far from 3.5 mm + 0.4 * d6, where a final build's blend
+// folds, the fit stalls or the feature's travel ends) is listed in the
+// README, not hidden here.
 const std::vector<Target>& targets() {
   static const std::vector<Target> t = {
       {"tall_wide_tilted", {{"d5", 70}, {"d6", 33}, {"theta1", 30}}},
@@ -49,7 +50,8 @@ const std::vector<Target>& targets() {
       {"shorter_fossa", {{"d4", 11}}},
       {"tall_fossa", {{"d4", 16.5}}},
       {"narrow_notch", {{"d7", 4.2}}},
-      {"wide_notch", {{"d7", 6.5}}},
+      {"narrowest_notch", {{"d7", 2.7}}},  // CIPIC's smallest
+      {"wide_notch", {{"d7", 7}}},
       {"narrow_cavum", {{"d3", 13}}},
       {"wide_cavum", {{"d3", 16}}},
       {"wide_ear_wide_cavum", {{"d6", 33}, {"d3", 18}}},
@@ -89,6 +91,10 @@ TEST_P(Control, TheBuiltEarMeasuresAsAsked) {
   test::ChildResult measured = test::runChild({"measure", glb, "--json"});
   ASSERT_EQ(measured.status, 0) << measured.err;
   nlohmann::json m = nlohmann::json::parse(measured.out);
+  // The ear asked for still has every feature: the measures not asked are
+  // found on it too.
+  for (const char* k : {"d1", "d2", "d3", "d4", "d5", "d6", "d7", "d8", "theta1", "theta2"})
+    EXPECT_TRUE(m[k].is_number()) << k << " not measured: " << measured.out;
   for (const auto& [name, value] : t.asks) {
     SCOPED_TRACE(name);
     ASSERT_TRUE(m[name].is_number()) << measured.out;
