@@ -1,7 +1,8 @@
 // Reliability of the `pinna` executable: failures at every stage become
 // diagnostics with the right exit status and leave no broken file; hostile
 // scripts stop fast in little memory; outputs are byte-for-byte repeatable;
-// every shipped model builds to a valid, watertight file.
+// every shipped model builds to a valid, watertight file, and every human one
+// has all ten CIPIC measures.
 #include <sys/stat.h>
 
 #include <algorithm>
@@ -9,6 +10,7 @@
 #include <filesystem>
 #include <cstdio>
 #include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "../support/process.hpp"
 #include "../support/solid_check.hpp"
@@ -367,6 +369,16 @@ TEST_P(ShippedModel, BuildsToAValidWatertightFile) {
     EXPECT_FALSE(rep.selfIntersecting) << file;
     EXPECT_EQ(rep.components, 1u) << file;
     EXPECT_GT(rep.volume, 0) << file;
+  }
+  // A human ear has every feature the CIPIC measures are taken on: each of
+  // the ten is found on its surface (a tragus faired away into the head
+  // leaves d8 and theta2 with no rim to measure from).
+  if (GetParam() != "variants/chimpanzee.ear") {
+    test::ChildResult m = test::runChild({"measure", glb.string(), "--json"});
+    ASSERT_EQ(m.status, 0) << m.err;
+    nlohmann::json j = nlohmann::json::parse(m.out);
+    for (const char* k : {"d1", "d2", "d3", "d4", "d5", "d6", "d7", "d8", "theta1", "theta2"})
+      EXPECT_TRUE(j[k].is_number()) << k << " not measured: " << m.out;
   }
 }
 
