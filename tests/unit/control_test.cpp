@@ -93,8 +93,7 @@ TEST_P(Control, TheBuiltEarMeasuresAsAsked) {
   nlohmann::json m = nlohmann::json::parse(measured.out);
   // The ear asked for still has every feature: the measures not asked are
   // found on it too.
-  for (const char* k : {"d1", "d2", "d3", "d4", "d5", "d6", "d7", "d8", "theta1", "theta2"})
-    EXPECT_TRUE(m[k].is_number()) << k << " not measured: " << measured.out;
+  EXPECT_TRUE(test::unmeasured(measured.out).empty()) << measured.out;
   for (const auto& [name, value] : t.asks) {
     SCOPED_TRACE(name);
     ASSERT_TRUE(m[name].is_number()) << measured.out;
@@ -111,7 +110,7 @@ INSTANTIATE_TEST_SUITE_P(Targets, Control, ::testing::ValuesIn(targets()),
 
 TEST(Control, AtLeastTwentyTargetsCoverEveryControlledMeasure) {
   EXPECT_GE(targets().size(), 20u);
-  for (const char* m : {"d1", "d2", "d3", "d4", "d5", "d6", "d7", "d8", "theta1", "theta2"}) {
+  for (const char* m : kMeasureNames) {
     bool seen = false;
     for (const Target& t : targets())
       for (const auto& a : t.asks) seen = seen || std::string(a.first) == m;

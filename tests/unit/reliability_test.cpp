@@ -10,7 +10,6 @@
 #include <filesystem>
 #include <cstdio>
 #include <fstream>
-#include <nlohmann/json.hpp>
 
 #include "../support/process.hpp"
 #include "../support/solid_check.hpp"
@@ -376,9 +375,7 @@ TEST_P(ShippedModel, BuildsToAValidWatertightFile) {
   if (GetParam() != "variants/chimpanzee.ear") {
     test::ChildResult m = test::runChild({"measure", glb.string(), "--json"});
     ASSERT_EQ(m.status, 0) << m.err;
-    nlohmann::json j = nlohmann::json::parse(m.out);
-    for (const char* k : {"d1", "d2", "d3", "d4", "d5", "d6", "d7", "d8", "theta1", "theta2"})
-      EXPECT_TRUE(j[k].is_number()) << k << " not measured: " << m.out;
+    EXPECT_TRUE(test::unmeasured(m.out).empty()) << m.out;
   }
 }
 

@@ -8,9 +8,13 @@
 #include <map>
 #include <sstream>
 #include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "pinna/eval.hpp"
 #include "pinna/grammar.hpp"
+#include "pinna/population.hpp"
 
 namespace pinna::test {
 
@@ -151,6 +155,16 @@ part post = sweep across {
 }
 export union(plate, post)
 )";
+}
+
+// The CIPIC measures that `pinna measure --json` printed without a value:
+// none for an ear that has every feature they are taken on.
+inline std::vector<std::string> unmeasured(const std::string& json) {
+  const nlohmann::json j = nlohmann::json::parse(json);
+  std::vector<std::string> out;
+  for (const char* k : kMeasureNames)
+    if (!j.contains(k) || !j[k].is_number()) out.emplace_back(k);
+  return out;
 }
 
 }  // namespace pinna::test
