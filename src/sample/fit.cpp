@@ -139,7 +139,6 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
     return i >= 8 ? (polishing ? opts.finalAngleTolerance : opts.angleTolerance)
                   : (polishing ? opts.finalLengthTolerance : opts.lengthTolerance) * std::abs(targets.at(i));
   };
-  auto tolerance = [&](Eigen::Index k) { return toleranceAt(k, quality == Quality::Final); };
   // Whether every error is within its tolerance, and the sum of the squared
   // errors, each in its tolerance: at the current quality's, or the polish's.
   auto within = [&](const Eigen::VectorXd& res, bool polishing) {
@@ -153,7 +152,7 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
     return sum;
   };
   auto close = [&](const Eigen::VectorXd& res) { return within(res, quality == Quality::Final); };
-  auto bounded = [&](Eigen::VectorXd step) {
+  auto bounded = [&](Eigen::VectorXd step, bool polishing) {
     if (!step.allFinite()) step = -r;
     std::vector<bool> held(static_cast<size_t>(n), false);
     for (Eigen::Index pass = 0; pass < n; ++pass) {
@@ -183,13 +182,13 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
     // tolerance: the rest stand at the edge of the region.
     bool gain = false;
     for (Eigen::Index k = 0; k < n; ++k)
-      if (step[k] != 0 && std::abs(r[k]) > tolerance(k)) gain = true;
+      if (step[k] != 0 && std::abs(r[k]) > toleranceAt(k, polishing)) gain = true;
     if (!gain) step.setZero();
     return step;
   };
   out.converged = close(r);
   auto stepOnce = [&](int& budget) {
-    Eigen::VectorXd step = bounded(-jacobian.fullPivLu().solve(r));
+    Eigen::VectorXd step = bounded(-jacobian.fullPivLu().solve(r), quality == Quality::Final);
     if (step.norm() == 0) return false;  // at the edge of the region: nothing left to try
     // A step must not make the ear worse: a measure that jumps (its feature
     // found somewhere else, or gone) would also teach the Jacobian nonsense.
@@ -294,10 +293,9 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
         std::vector<std::optional<Measurement>> previewOf;  // of the full step, when built
         if (x != bestX) steps.push_back(x - bestX), previewOf.push_back(m);
         r = measured(bestM) - start;
-        quality = Quality::Final;  // the Jacobian's step is bounded by the final tolerances
         x = bestX;
-        const Eigen::VectorXd linear = bounded(-jacobian.fullPivLu().solve(r));
-        quality = Quality::Preview;
+        // Bounded by the polish's tolerances: the final build's errors.
+        const Eigen::VectorXd linear = bounded(-jacobian.fullPivLu().solve(r), true);
         if (linear.norm() > 0) steps.push_back(linear), previewOf.push_back(std::nullopt);
         bool better = false;
         for (size_t c = 0; c < steps.size() && !better; ++c)
