@@ -3,6 +3,10 @@
 // degrees — for targets inside the CIPIC range. Each target is built at
 // final quality through the CLI, as a user would, and the written .glb is
 // measured on its own, so the check does not trust the fit's own report.
+// The measures not asked stay near the default ear's: within 10% (angles
+// 3 degrees) of what it measures, shifted as the script derives them from
+// the asked ones (d3 follows d6), but for those each target names as
+// known to drift (the README lists them).
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -23,6 +27,7 @@ namespace fs = std::filesystem;
 struct Target {
   const char* name;
   std::vector<std::pair<const char*, double>> asks;  // measure -> mm or degrees
+  std::vector<const char*> drifts = {};  // measures not asked known to leave 8% of the default's
 };
 
 // Single measures from low to high in their CIPIC range, and mixes of them:
@@ -34,37 +39,37 @@ struct Target {
 // README, not hidden here.
 const std::vector<Target>& targets() {
   static const std::vector<Target> t = {
-      {"tall_wide_tilted", {{"d5", 70}, {"d6", 33}, {"theta1", 30}}},
-      {"short", {{"d5", 58}}},
-      {"tall", {{"d5", 74}}},
+      {"tall_wide_tilted", {{"d5", 70}, {"d6", 33}, {"theta1", 30}}, {"d1", "d2", "d4"}},
+      {"short", {{"d5", 58}}, {"d1", "d4"}},
+      {"tall", {{"d5", 74}}, {"d1", "d2", "d4"}},
       {"narrow", {{"d6", 25}}},
       {"wide", {{"d6", 33}}},
       {"upright", {{"theta1", 12}}},
       {"leaning", {{"theta1", 35}}},
       {"flat", {{"theta2", 22}}},
-      {"flared", {{"theta2", 34}}},
-      {"short_cavum", {{"d1", 16.5}}},
-      {"tall_cavum", {{"d1", 21}}},
-      {"short_cymba", {{"d2", 5.5}}},
+      {"flared", {{"theta2", 34}}, {"d3"}},
+      {"short_cavum", {{"d1", 16.5}}, {"d7"}},
+      {"tall_cavum", {{"d1", 21}}, {"d7"}},
+      {"short_cymba", {{"d2", 5.5}}, {"d7"}},
       {"tall_cymba", {{"d2", 8.5}}},
-      {"shorter_fossa", {{"d4", 11}}},
-      {"tall_fossa", {{"d4", 16.5}}},
+      {"shorter_fossa", {{"d4", 11}}, {"d3", "d7"}},
+      {"tall_fossa", {{"d4", 16.5}}, {"d7"}},
       {"narrow_notch", {{"d7", 4.2}}},
       {"narrowest_notch", {{"d7", 2.7}}},  // CIPIC's smallest
       {"wide_notch", {{"d7", 7}}},
       {"narrow_cavum", {{"d3", 13}}},
-      {"wide_cavum", {{"d3", 16}}},
-      {"wide_ear_wide_cavum", {{"d6", 33}, {"d3", 18}}},
+      {"wide_cavum", {{"d3", 16}}, {"d8"}},
+      {"wide_ear_wide_cavum", {{"d6", 33}, {"d3", 18}}, {"d8"}},
       {"small_ear", {{"d5", 60}, {"d6", 27}, {"theta2", 24}}},
-      {"concha_heights", {{"d1", 17.5}, {"d2", 7.2}, {"d4", 14}}},
+      {"concha_heights", {{"d1", 17.5}, {"d2", 7.2}, {"d4", 14}}, {"d7"}},
       {"large_pose", {{"d5", 67}, {"d6", 31}, {"theta1", 20}, {"theta2", 30}}},
-      {"small_ear_tall_cavum", {{"d5", 61}, {"d1", 20}}},
+      {"small_ear_tall_cavum", {{"d5", 61}, {"d1", 20}}, {"d7"}},
       {"tall_cavum_and_fossa", {{"d1", 20}, {"d4", 16}}},
-      {"shallow_concha", {{"d8", 5.5}}},
-      {"shallowest_concha", {{"d8", 3.65}}},  // CIPIC's smallest
+      {"shallow_concha", {{"d8", 5.5}}, {"d3"}},
+      {"shallowest_concha", {{"d8", 3.65}}, {"d3", "d7"}},  // CIPIC's smallest
       {"deep_concha", {{"d8", 12}}},
-      {"tall_ear_deep_concha", {{"d5", 70}, {"d8", 12}}},
-      {"flared_deep_concha", {{"theta2", 34}, {"d8", 11}}},
+      {"tall_ear_deep_concha", {{"d5", 70}, {"d8", 12}}, {"d1", "d2", "d4"}},
+      {"flared_deep_concha", {{"theta2", 34}, {"d8", 11}}, {"d3"}},
   };
   return t;
 }
@@ -73,6 +78,34 @@ void PrintTo(const Target& t, std::ostream* os) { *os << t.name; }
 
 class Control : public ::testing::TestWithParam<Target> {};
 
+const std::string& earScript() {
+  static const std::string path = std::string(PINNA_SOURCE_DIR) + "/models/ear.ear";
+  return path;
+}
+
+// The default ear's measures at final quality, built and measured once.
+const nlohmann::json& defaultMeasures() {
+  static const nlohmann::json m = [] {
+    test::ChildResult r = test::runChild({"measure", earScript(), "--json"}, {}, 600);
+    EXPECT_EQ(r.status, 0) << r.err;
+    return r.status == 0 ? nlohmann::json::parse(r.out) : nlohmann::json::object();
+  }();
+  return m;
+}
+
+// The script's value of the param named `name` (mm or degrees) with `defines` set.
+double paramWith(const std::string& name, const std::vector<Define>& defines) {
+  EvalOptions eo;
+  eo.defines = defines;
+  Diagnostics d;
+  Scene s = evaluateFile(earScript(), eo, d);
+  EXPECT_FALSE(d.hasErrors()) << d.formatBrief();
+  for (const ParamInfo& p : s.params)
+    if (p.name == name) return p.angleDim == 1 ? p.value.x * 180 / 3.14159265358979323846 : p.value.x;
+  ADD_FAILURE() << "no param " << name;
+  return 0;
+}
+
 TEST_P(Control, TheBuiltEarMeasuresAsAsked) {
   if (test::kSanitized) GTEST_SKIP() << "a fitted final build takes minutes under the sanitizers";
   const Target& t = GetParam();
@@ -80,11 +113,13 @@ TEST_P(Control, TheBuiltEarMeasuresAsAsked) {
   fs::remove_all(dir);
   fs::create_directories(dir);
   std::string glb = (dir / "ear.glb").string();
-  std::vector<std::string> args = {"build", std::string(PINNA_SOURCE_DIR) + "/models/ear.ear", "-o", glb};
+  std::vector<std::string> args = {"build", earScript(), "-o", glb};
+  std::vector<Define> asked;
   for (const auto& [name, value] : t.asks) {
     bool angle = name[0] == 't';
+    asked.push_back({name, std::to_string(value) + (angle ? "deg" : "mm")});
     args.push_back("-D");
-    args.push_back(std::string(name) + "=" + std::to_string(value) + (angle ? "deg" : ""));
+    args.push_back(std::string(name) + "=" + asked.back().value);
   }
   test::ChildResult built = test::runChild(args, {}, 600);
   ASSERT_EQ(built.status, 0) << built.err;
@@ -102,6 +137,21 @@ TEST_P(Control, TheBuiltEarMeasuresAsAsked) {
     std::printf("control: %s %s asked %.2f measured %.2f\n", t.name, name, value, got);
     if (name[0] == 't') EXPECT_NEAR(got, value, 2.0) << built.out;
     else EXPECT_NEAR(got, value, 0.03 * value) << built.out;
+  }
+  // The others, against the default ear.
+  const nlohmann::json& own = defaultMeasures();
+  for (const char* name : kMeasureNames) {
+    bool isAsked = false, drifts = false;
+    for (const auto& a : t.asks) isAsked = isAsked || std::string(a.first) == name;
+    for (const char* d : t.drifts) drifts = drifts || std::string(d) == name;
+    if (isAsked || !m[name].is_number() || !own[name].is_number()) continue;
+    SCOPED_TRACE(name);
+    const double near = own[name].get<double>() + paramWith(name, asked) - paramWith(name, {});
+    const double got = m[name].get<double>();
+    std::printf("unasked: %s %s near %.2f measured %.2f%s\n", t.name, name, near, got, drifts ? " (drifts)" : "");
+    if (drifts) continue;
+    if (name[0] == 't') EXPECT_NEAR(got, near, 3.0) << built.out;
+    else EXPECT_NEAR(got, near, 0.1 * near) << built.out;
   }
 }
 
