@@ -35,8 +35,8 @@ struct Target {
 // 5.3 mm; d4 below 9 mm, not tried; d7 from about 6.0 to 6.9 mm, where the
 // notch's back wall changes shape at once and the measure jumps, or above
 // about 7 mm; d3 far from 3.5 mm + 0.4 * d6, where a final build's blend
-// folds, the fit stalls or the feature's travel ends) is listed in the
-// README, not hidden here.
+// folds, the fit stalls or the feature's travel ends: at d6 33 mm it stops
+// at 17.34) is listed in the README, not hidden here.
 const std::vector<Target>& targets() {
   static const std::vector<Target> t = {
       {"tall_wide_tilted", {{"d5", 70}, {"d6", 33}, {"theta1", 30}}, {"d1", "d2", "d4"}},
@@ -58,8 +58,8 @@ const std::vector<Target>& targets() {
       {"narrowest_notch", {{"d7", 2.7}}},  // CIPIC's smallest
       {"wide_notch", {{"d7", 7}}},
       {"narrow_cavum", {{"d3", 13}}},
-      {"wide_cavum", {{"d3", 16}}, {"d8"}},
-      {"wide_ear_wide_cavum", {{"d6", 33}, {"d3", 18}}, {"d8"}},
+      {"wide_cavum", {{"d3", 16}}},
+      {"wide_ear_wide_cavum", {{"d6", 33}, {"d3", 17.5}}},  // d3 near its ceiling there
       {"small_ear", {{"d5", 60}, {"d6", 27}, {"theta2", 24}}},
       {"concha_heights", {{"d1", 17.5}, {"d2", 7.2}, {"d4", 14}}, {"d7"}},
       {"large_pose", {{"d5", 67}, {"d6", 31}, {"theta1", 20}, {"theta2", 30}}},
