@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <ostream>
 #include <string>
@@ -93,17 +94,17 @@ const nlohmann::json& defaultMeasures() {
   return m;
 }
 
-// The script's value of the param named `name` (mm or degrees) with `defines` set.
-double paramWith(const std::string& name, const std::vector<Define>& defines) {
+// The script's number params (mm or degrees) with `defines` set.
+std::map<std::string, double> paramsWith(const std::vector<Define>& defines) {
   EvalOptions eo;
   eo.defines = defines;
   Diagnostics d;
   Scene s = evaluateFile(earScript(), eo, d);
   EXPECT_FALSE(d.hasErrors()) << d.formatBrief();
+  std::map<std::string, double> values;
   for (const ParamInfo& p : s.params)
-    if (p.name == name) return p.angleDim == 1 ? p.value.x * 180 / 3.14159265358979323846 : p.value.x;
-  ADD_FAILURE() << "no param " << name;
-  return 0;
+    if (p.components == 1) values[p.name] = p.angleDim == 1 ? p.value.x * 180 / 3.14159265358979323846 : p.value.x;
+  return values;
 }
 
 TEST_P(Control, TheBuiltEarMeasuresAsAsked) {
@@ -140,13 +141,15 @@ TEST_P(Control, TheBuiltEarMeasuresAsAsked) {
   }
   // The others, against the default ear.
   const nlohmann::json& own = defaultMeasures();
+  const std::map<std::string, double> ownParams = paramsWith({}), askedParams = paramsWith(asked);
   for (const char* name : kMeasureNames) {
     bool isAsked = false, drifts = false;
     for (const auto& a : t.asks) isAsked = isAsked || std::string(a.first) == name;
     for (const char* d : t.drifts) drifts = drifts || std::string(d) == name;
-    if (isAsked || !m[name].is_number() || !own[name].is_number()) continue;
+    if (isAsked || !m[name].is_number() || !own.contains(name) || !own[name].is_number()) continue;
     SCOPED_TRACE(name);
-    const double near = own[name].get<double>() + paramWith(name, asked) - paramWith(name, {});
+    ASSERT_TRUE(ownParams.count(name) && askedParams.count(name)) << "ear.ear has no param " << name;
+    const double near = own[name].get<double>() + askedParams.at(name) - ownParams.at(name);
     const double got = m[name].get<double>();
     std::printf("unasked: %s %s near %.2f measured %.2f%s\n", t.name, name, near, got, drifts ? " (drifts)" : "");
     if (drifts) continue;
