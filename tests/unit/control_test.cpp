@@ -169,6 +169,15 @@ TEST(Control, AtLeastTwentyTargetsCoverEveryControlledMeasure) {
       for (const auto& a : t.asks) seen = seen || std::string(a.first) == m;
     EXPECT_TRUE(seen) << m;
   }
+  // A measure named as drifting is one the target does not ask, spelled as
+  // a measure (else the check of the measures not asked would skip nothing).
+  for (const Target& t : targets())
+    for (const char* d : t.drifts) {
+      bool measure = false, asked = false;
+      for (const char* m : kMeasureNames) measure = measure || std::string(m) == d;
+      for (const auto& a : t.asks) asked = asked || std::string(a.first) == d;
+      EXPECT_TRUE(measure && !asked) << t.name << " lists " << d;
+    }
 }
 
 }  // namespace
