@@ -22,7 +22,22 @@ target_compile_definitions(pinna_tests PRIVATE
   PINNA_EXE="$<TARGET_FILE:pinna>"
   PINNA_BUILD_DIR="${PROJECT_BINARY_DIR}")
 add_dependencies(pinna_tests pinna)
-gtest_discover_tests(pinna_tests DISCOVERY_TIMEOUT 60)
+# Every control target holds the measures it does not ask to the default
+# ear's: a fixture measures the default ear once per ctest run instead of
+# once per target. Under the sanitizers the targets are skipped, so it is not
+# run there.
+set(control_properties)
+if(NOT PINNA_SANITIZE)
+  set(default_measures "${PROJECT_BINARY_DIR}/test-out/default-ear-measures.json")
+  add_test(NAME Control.DefaultEarMeasured
+    COMMAND ${CMAKE_COMMAND} -DPINNA=$<TARGET_FILE:pinna> -DSCRIPT=${PROJECT_SOURCE_DIR}/models/ear.ear
+            -DOUT=${default_measures} -P ${CMAKE_CURRENT_SOURCE_DIR}/support/measure-default.cmake)
+  set_tests_properties(Control.DefaultEarMeasured PROPERTIES FIXTURES_SETUP default_ear_measures TIMEOUT 600)
+  set(control_properties PROPERTIES FIXTURES_REQUIRED default_ear_measures
+      ENVIRONMENT "PINNA_DEFAULT_MEASURES=${default_measures}")
+endif()
+gtest_discover_tests(pinna_tests TEST_FILTER "-Targets/Control.*" DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(pinna_tests TEST_FILTER "Targets/Control.*" DISCOVERY_TIMEOUT 60 ${control_properties})
 
 # The CIPIC subject table: 70 fitted ten-measure builds, about a minute each,
 # under the label "cipic" so the suite above runs without it (scripts/test

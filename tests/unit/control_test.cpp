@@ -9,6 +9,7 @@
 // known to drift (the README lists them).
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -84,9 +85,17 @@ const std::string& earScript() {
   return path;
 }
 
-// The default ear's measures at final quality, built and measured once.
+// The default ear's measures at final quality. Under ctest a fixture
+// measures it once for every target and names the file in
+// PINNA_DEFAULT_MEASURES (tests/CMakeLists.txt); run on its own, the test
+// process builds and measures it once.
 const nlohmann::json& defaultMeasures() {
   static const nlohmann::json m = [] {
+    if (const char* file = std::getenv("PINNA_DEFAULT_MEASURES")) {
+      std::string text = test::readText(file);
+      EXPECT_FALSE(text.empty()) << "no default ear measures in " << file;
+      return text.empty() ? nlohmann::json::object() : nlohmann::json::parse(text);
+    }
     test::ChildResult r = test::runChild({"measure", earScript(), "--json"}, {}, 600);
     EXPECT_EQ(r.status, 0) << r.err;
     return r.status == 0 ? nlohmann::json::parse(r.out) : nlohmann::json::object();
