@@ -52,7 +52,7 @@ const std::vector<Target>& targets() {
       {"flared", {{"theta2", 34}}, {"d3"}},
       {"short_cavum", {{"d1", 16.5}}, {"d7"}},
       {"tall_cavum", {{"d1", 21}}, {"d7"}},
-      {"short_cymba", {{"d2", 5.5}}, {"d7"}},
+      {"short_cymba", {{"d2", 5.5}}},
       {"tall_cymba", {{"d2", 8.5}}},
       {"shorter_fossa", {{"d4", 11}}, {"d3", "d7"}},
       {"tall_fossa", {{"d4", 16.5}}, {"d7"}},
@@ -63,7 +63,7 @@ const std::vector<Target>& targets() {
       {"wide_cavum", {{"d3", 16}}},
       {"wide_ear_wide_cavum", {{"d6", 33}, {"d3", 17.5}}},  // d3 near its ceiling there
       {"small_ear", {{"d5", 60}, {"d6", 27}, {"theta2", 24}}},
-      {"concha_heights", {{"d1", 17.5}, {"d2", 7.2}, {"d4", 14}}, {"d7"}},
+      {"concha_heights", {{"d1", 17.5}, {"d2", 7.2}, {"d4", 14}}},
       {"large_pose", {{"d5", 67}, {"d6", 31}, {"theta1", 20}, {"theta2", 30}}},
       {"small_ear_tall_cavum", {{"d5", 61}, {"d1", 20}}, {"d7"}},
       {"tall_cavum_and_fossa", {{"d1", 20}, {"d4", 16}}},
@@ -160,7 +160,11 @@ TEST_P(Control, TheBuiltEarMeasuresAsAsked) {
     ASSERT_TRUE(ownParams.count(name) && askedParams.count(name)) << "ear.ear has no param " << name;
     const double near = own[name].get<double>() + askedParams.at(name) - ownParams.at(name);
     const double got = m[name].get<double>();
-    std::printf("unasked: %s %s near %.2f measured %.2f%s\n", t.name, name, near, got, drifts ? " (drifts)" : "");
+    // A listed drift that has come back within 8% is said, so the list can
+    // be shortened and the measure checked again.
+    const bool backNear = name[0] == 't' ? std::abs(got - near) <= 2.0 : std::abs(got - near) <= 0.08 * near;
+    std::printf("unasked: %s %s near %.2f measured %.2f%s\n", t.name, name, near, got,
+                !drifts ? "" : backNear ? " (listed as drifting, but within 8%: take it off the list)" : " (drifts)");
     if (drifts) continue;
     if (name[0] == 't') EXPECT_NEAR(got, near, 3.0) << built.out;
     else EXPECT_NEAR(got, near, 0.1 * near) << built.out;
