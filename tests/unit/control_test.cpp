@@ -29,7 +29,7 @@ namespace fs = std::filesystem;
 struct Target {
   const char* name;
   std::vector<std::pair<const char*, double>> asks;  // measure -> mm or degrees
-  std::vector<const char*> drifts = {};  // measures not asked known to leave 8% of the default's
+  std::vector<const char*> drifts = {};  // measures not asked known to leave 8% (2.4 degrees) of the default's
 };
 
 // Single measures from low to high in their CIPIC range, and mixes of them:
@@ -116,6 +116,12 @@ std::map<std::string, double> paramsWith(const std::vector<Define>& defines) {
   return values;
 }
 
+// A band round `value`: `fraction` of it for a length, `degrees` for an
+// angle (theta1, theta2).
+double band(const char* name, double value, double fraction, double degrees) {
+  return name[0] == 't' ? degrees : fraction * value;
+}
+
 TEST_P(Control, TheBuiltEarMeasuresAsAsked) {
   if (test::kSanitized) GTEST_SKIP() << "a fitted final build takes minutes under the sanitizers";
   const Target& t = GetParam();
@@ -145,8 +151,7 @@ TEST_P(Control, TheBuiltEarMeasuresAsAsked) {
     double got = m[name].get<double>();
     // One line per measure asked, for the README's error table (from ctest's log).
     std::printf("control: %s %s asked %.2f measured %.2f\n", t.name, name, value, got);
-    if (name[0] == 't') EXPECT_NEAR(got, value, 2.0) << built.out;
-    else EXPECT_NEAR(got, value, 0.03 * value) << built.out;
+    EXPECT_NEAR(got, value, band(name, value, 0.03, 2.0)) << built.out;
   }
   // The others, against the default ear.
   const nlohmann::json& own = defaultMeasures();
@@ -160,14 +165,14 @@ TEST_P(Control, TheBuiltEarMeasuresAsAsked) {
     ASSERT_TRUE(ownParams.count(name) && askedParams.count(name)) << "ear.ear has no param " << name;
     const double near = own[name].get<double>() + askedParams.at(name) - ownParams.at(name);
     const double got = m[name].get<double>();
-    // A listed drift that has come back within 8% is said, so the list can
-    // be shortened and the measure checked again.
-    const bool backNear = name[0] == 't' ? std::abs(got - near) <= 2.0 : std::abs(got - near) <= 0.08 * near;
+    // A listed drift that has come back within 8% (2.4 degrees, as 8 is to
+    // the check's 10) is said, so the list can be shortened and the measure
+    // checked again.
+    const bool backNear = std::abs(got - near) <= band(name, near, 0.08, 2.4);
     std::printf("unasked: %s %s near %.2f measured %.2f%s\n", t.name, name, near, got,
                 !drifts ? "" : backNear ? " (listed as drifting, but within 8%: take it off the list)" : " (drifts)");
     if (drifts) continue;
-    if (name[0] == 't') EXPECT_NEAR(got, near, 3.0) << built.out;
-    else EXPECT_NEAR(got, near, 0.1 * near) << built.out;
+    EXPECT_NEAR(got, near, band(name, near, 0.1, 3.0)) << built.out;
   }
 }
 
