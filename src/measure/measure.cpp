@@ -284,14 +284,17 @@ void measureConcha(const Mesh& mesh, double side, P2 c, double axisAngle,
       const double pad = 3;
       Profile pn = profile(r, along(a, d, -pad), d, len + 2 * pad);
       // The notch's floor: the lowest point between the two landmarks; its
-      // rims: walking out from the floor, where the surface stops rising.
-      // The floor is also the lower end of d1.
+      // rims: the highest point on either side of it. (The first point where
+      // the surface stops rising moved by millimetres as a shoulder on the
+      // antitragus's front came and went.) The floor is also the lower end of d1.
       size_t lo = static_cast<size_t>(pad / Profile::kStep), hi = pn.v.size() - 1 - lo, floor = lo;
       for (size_t i = lo; i <= hi; ++i)
         if (pn.v[i] < pn.v[floor]) floor = i;
       size_t rimB = floor, rimF = floor;
-      while (rimB > 0 && pn.v[rimB - 1] >= pn.v[rimB] - 0.01) --rimB;
-      while (rimF + 1 < pn.v.size() && pn.v[rimF + 1] >= pn.v[rimF] - 0.01) ++rimF;
+      for (size_t i = 0; i < floor; ++i)
+        if (pn.v[i] > pn.v[rimB]) rimB = i;
+      for (size_t i = floor + 1; i < pn.v.size(); ++i)
+        if (pn.v[i] > pn.v[rimF]) rimF = i;
       if (pn.v[rimB] - pn.v[floor] < 0.25 || pn.v[rimF] - pn.v[floor] < 0.25)
         out.why[6] = "no notch found between the tragus and the antitragus";
       else {
