@@ -34,9 +34,8 @@ struct Target {
 
 // Single measures from low to high in their CIPIC range, and mixes of them:
 // targets the default ear reaches. What it cannot reach (d2 below about
-// 5.3 mm; d4 below 9 mm, not tried; d7 from about 6.0 to 6.9 mm, where the
-// notch's back wall changes shape at once and the measure jumps, or above
-// about 7 mm; d3 far from 3.5 mm + 0.4 * d6, where a final build's blend
+// 5.3 mm; d4 below 9 mm, not tried; d7 above about 7 mm, where the
+// antihelix crimps near its foot; d3 far from 3.5 mm + 0.4 * d6, where a final build's blend
 // folds, the fit stalls or the feature's travel ends: at d6 33 mm it stops
 // at 17.34) is listed in the README, not hidden here.
 const std::vector<Target>& targets() {

@@ -552,6 +552,28 @@ TEST(Build, TheDefaultEarHasNoCreases) {
   EXPECT_GT(p.p999, 90);
 }
 
+// The incisure (`lip_shift`, which d1, d2 and d4 move) anywhere in its
+// travel gives an ear that builds at final quality. At 5.5 and 5.6 mm the
+// pinna's blend used to fold below the notch, where the antitragus's front
+// end lay just over the lobe's edge and the sheet's face; its end now dips
+// into the sheet. The travel's ends are built too.
+TEST(Build, TheEarBuildsWithItsIncisureAnywhereInItsTravel) {
+  if (test::kSanitized) GTEST_SKIP() << "four final builds: the plain suite runs them";
+  for (const char* lip : {"-2mm", "5.5mm", "5.6mm", "8mm"}) {
+    Diagnostics d;
+    EvalOptions eo;
+    eo.defines = {{"lip_shift", lip}};
+    Scene s = evaluateFile(std::string(PINNA_SOURCE_DIR) + "/models/ear.ear", eo, d);
+    std::vector<ExportNode> nodes = buildScene(s, BuildOptions{}, d);
+    EXPECT_FALSE(d.hasErrors()) << "lip_shift " << lip << "\n" << d.formatBrief();
+    ASSERT_EQ(nodes.size(), 1u) << lip;
+    MeshStats st = meshStats(nodes[0].mesh);
+    EXPECT_TRUE(st.closed()) << lip;
+    EXPECT_TRUE(st.manifold()) << lip;
+    EXPECT_EQ(st.components, 1u) << lip;
+  }
+}
+
 TEST(Build, TheLeftEarIsTheMirroredRightEar) {
   // At preview under the sanitizers, where two final builds take minutes; the
   // mirror is the same at either quality.
