@@ -16,7 +16,7 @@ add_executable(pinna_tests
   unit/sample_test.cpp
   unit/measure_test.cpp
   unit/control_test.cpp)
-target_link_libraries(pinna_tests PRIVATE pinna_build pinna_sample pinna_measure pinna_kernel pinna_smooth GTest::gtest_main pinna_warnings)
+target_link_libraries(pinna_tests PRIVATE pinna_build pinna_sample pinna_measure pinna_render pinna_kernel pinna_smooth GTest::gtest_main pinna_warnings)
 target_compile_definitions(pinna_tests PRIVATE
   PINNA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PINNA_EXE="$<TARGET_FILE:pinna>"

@@ -59,6 +59,17 @@ struct Measurement {
   bool right = true;                                       // which ear the surface is
 };
 
+/// Which side of the head plane the ear stands out on: the side whose
+/// silhouette (the points more than 1 mm out of the plane, in x-z) has the
+/// smaller convex hull, a block of the head being wider than the ear; a
+/// surface out on one side only is all pinna (`OneSide`, with `right` said
+/// by that side), and one out on neither is `None`.
+struct EarSide {
+  enum Kind { None, OneSide, BothSides } kind = None;
+  bool right = true;  // the ear stands out toward -y
+};
+EarSide earSide(const Mesh& mesh);
+
 /// Measures `mesh`; false (with `error`) when it has no pinna outside the
 /// head plane. `landmarks` are the script's point landmarks in mm.
 bool measurePinna(const Mesh& mesh, const std::map<std::string, Vec3>& landmarks, Measurement& out,

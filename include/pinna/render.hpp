@@ -18,6 +18,10 @@ constexpr int kMinRenderSize = 16, kMaxRenderSize = 4096;  // pixels, per side
 
 struct RenderOptions {
   View view = View::Lateral;
+  // The views are named for a right ear (standing out toward -y). For a left
+  // ear (toward +y) lateral, medial, three-quarter and back look from the
+  // other side of the head plane, so each shows the same side of the ear.
+  bool leftEar = false;
   int width = 800, height = 800;  // pixels, 16 to 4096
 };
 

@@ -353,6 +353,10 @@ int runRender(const Args& a) {
     pinna::Mesh mesh;
     if (int rc = meshForPicture(one, mesh); rc != kExitOk) return rc;
     std::string err;
+    // A left ear (a head block with an ear standing out toward +y) is drawn
+    // from its own side; a shape out on one side only keeps the named view.
+    pinna::EarSide es = pinna::earSide(mesh);
+    ro.leftEar = es.kind == pinna::EarSide::BothSides && !es.right;
     if (!pinna::renderImage(mesh, ro, cells[i], err)) {
       std::cerr << "pinna: error: cannot render " << one.file << ": " << err << "\n";
       return kExitInternal;

@@ -394,12 +394,7 @@ bool surroundsCanal(const Mesh& mesh, double side, const Vec3& c) {
 
 }  // namespace
 
-bool measurePinna(const Mesh& mesh, const std::map<std::string, Vec3>& landmarks, Measurement& out,
-                  std::string& error) {
-  out = Measurement{};
-  // Which side stands out: the pinna's silhouette beyond the head plane is
-  // smaller than the head's (a block of the head is wider than the ear); a
-  // surface with nothing on one side is all pinna.
+EarSide earSide(const Mesh& mesh) {
   std::vector<P2> neg, pos;
   for (const Vec3& p : mesh.positions) {
     if (p.y < -kOutside) neg.push_back({p.x, p.z});
@@ -411,13 +406,26 @@ bool measurePinna(const Mesh& mesh, const std::map<std::string, Vec3>& landmarks
     for (size_t i = 0; i < h.size(); ++i) a += cross({0, 0}, h[i], h[(i + 1) % h.size()]) / 2;
     return a;
   };
-  if (neg.size() < 3 && pos.size() < 3) {
+  EarSide s;
+  if (neg.size() < 3 && pos.size() < 3) return s;
+  s.kind = neg.size() >= 3 && pos.size() >= 3 ? EarSide::BothSides : EarSide::OneSide;
+  s.right = pos.size() < 3 || (neg.size() >= 3 && area(neg) <= area(pos));
+  return s;
+}
+
+bool measurePinna(const Mesh& mesh, const std::map<std::string, Vec3>& landmarks, Measurement& out,
+                  std::string& error) {
+  out = Measurement{};
+  EarSide es = earSide(mesh);
+  if (es.kind == EarSide::None) {
     error = "the surface has no pinna standing out of the head plane y = 0";
     return false;
   }
-  out.right = pos.size() < 3 || (neg.size() >= 3 && area(neg) <= area(pos));
+  out.right = es.right;
   const double side = out.right ? -1 : 1;  // the pinna is where side * y > kOutside
-  const std::vector<P2>& lateral = out.right ? neg : pos;
+  std::vector<P2> lateral;  // the pinna's silhouette
+  for (const Vec3& p : mesh.positions)
+    if (side * p.y > kOutside) lateral.push_back({p.x, p.z});
   // The axis: the direction of largest extent of the silhouette's hull.
   std::vector<P2> h = hull(lateral);
   auto extent = [&](double ux, double uz) {

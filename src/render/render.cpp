@@ -74,6 +74,7 @@ bool renderImage(const Mesh& mesh, const RenderOptions& o, Image& out, std::stri
   }
   Vec3 toViewer(0, -1, 0), up(0, 0, 1);
   camera(o.view, toViewer, up);
+  if (o.leftEar && o.view != View::Front && o.view != View::Top) toViewer.y = -toViewer.y;
   Vec3 d = -toViewer;
   Vec3 right = glm::normalize(glm::cross(d, up));
   Vec3 sup = glm::cross(right, d);

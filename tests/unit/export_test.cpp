@@ -1,11 +1,14 @@
 #include <sys/wait.h>
 
 #include <cstdio>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 
 #include "pinna/export.hpp"
 #include "pinna/build.hpp"
+#include "pinna/measure.hpp"
+#include "pinna/render.hpp"
 #include "../support/process.hpp"
 #include "test_util.hpp"
 
@@ -201,6 +204,67 @@ TEST(Export, RenderWritesAPicture) {
   ASSERT_EQ(shell(exe + " build --quality preview " + src + "/models/ear.ear -o " + (dir / "e.glb").string()), 0);
   for (const char* view : {"lateral", "medial", "front", "top", "back"})
     EXPECT_EQ(shell(exe + " render " + (dir / "e.glb").string() + " -o " + (dir / "v.png").string() + " --size 64x64 --view " + view), 0) << view;
+}
+
+// A shipped script built at preview through the library: its one mesh.
+Mesh previewOf(const std::string& model) {
+  Diagnostics d;
+  Scene s = evaluateFile(std::string(PINNA_SOURCE_DIR) + "/models/" + model, EvalOptions{}, d);
+  BuildOptions bo;
+  bo.quality = Quality::Preview;
+  std::vector<ExportNode> nodes = buildScene(s, bo, d);
+  EXPECT_FALSE(d.hasErrors()) << model << "\n" << d.formatBrief();
+  Mesh m;
+  for (const ExportNode& n : nodes) m.append(n.mesh);
+  return m;
+}
+
+// The spread (standard deviation) of brightness over the pixels the model
+// covers: the ear's folds shade from light to dark; the inner face of the
+// block of head is flat but for its rounded rim (default ear at preview:
+// 22.5 for the right ear, 22.1 for the left from its side, 9.9 for the
+// left's inner face).
+double shadeSpread(const Mesh& mesh, View view, bool leftEar) {
+  RenderOptions o;
+  o.view = view;
+  o.leftEar = leftEar;
+  o.width = o.height = 160;
+  Image img;
+  std::string err;
+  EXPECT_TRUE(renderImage(mesh, o, img, err)) << err;
+  double sum = 0, sum2 = 0, n = 0;
+  for (size_t i = 0; i + 2 < img.rgb.size(); i += 3) {
+    double v = (img.rgb[i] + img.rgb[i + 1] + img.rgb[i + 2]) / 3.0;
+    if (v > 240) continue;  // the background
+    sum += v, sum2 += v * v, n += 1;
+  }
+  return n > 0 ? std::sqrt(std::max(sum2 / n - (sum / n) * (sum / n), 0.0)) : 0.0;
+}
+
+// The views are named for a right ear; a left ear (models/ear-left.ear, the
+// right one mirrored) is drawn from its own side, so `--view lateral` shows
+// its outside as it does a right ear's, not the inner face of the block of
+// head behind it.
+TEST(Export, RenderDrawsALeftEarFromItsOwnSide) {
+  Mesh right = previewOf("ear.ear"), left = previewOf("ear-left.ear");
+  EarSide rs = earSide(right), ls = earSide(left);
+  EXPECT_EQ(rs.kind, EarSide::BothSides);
+  EXPECT_TRUE(rs.right);
+  EXPECT_EQ(ls.kind, EarSide::BothSides);
+  EXPECT_FALSE(ls.right);
+  double ear = shadeSpread(right, View::Lateral, false);
+  double own = shadeSpread(left, View::Lateral, true), inside = shadeSpread(left, View::Lateral, false);
+  EXPECT_GT(own, 0.8 * ear) << "right " << ear << ", left " << own;
+  EXPECT_LT(own, 1.25 * ear) << "right " << ear << ", left " << own;
+  EXPECT_LT(inside, 0.6 * own) << "the inner face " << inside << ", the ear " << own;
+  // A shape out on one side only is not taken for an ear on a block of head
+  // (the CLI draws it from the side the view names).
+  Mesh one;
+  one.positions = {{0, 2, 0}, {1, 2, 0}, {0, 3, 0}, {0, 2, 1}};
+  one.faceSizes = {3, 3, 3, 3};
+  one.faceVerts = {0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3};
+  EXPECT_EQ(earSide(one).kind, EarSide::OneSide);
+  EXPECT_FALSE(earSide(one).right);
 }
 
 }  // namespace
