@@ -206,19 +206,6 @@ TEST(Export, RenderWritesAPicture) {
     EXPECT_EQ(shell(exe + " render " + (dir / "e.glb").string() + " -o " + (dir / "v.png").string() + " --size 64x64 --view " + view), 0) << view;
 }
 
-// A shipped script built at preview through the library: its one mesh.
-Mesh previewOf(const std::string& model) {
-  Diagnostics d;
-  Scene s = evaluateFile(std::string(PINNA_SOURCE_DIR) + "/models/" + model, EvalOptions{}, d);
-  BuildOptions bo;
-  bo.quality = Quality::Preview;
-  std::vector<ExportNode> nodes = buildScene(s, bo, d);
-  EXPECT_FALSE(d.hasErrors()) << model << "\n" << d.formatBrief();
-  Mesh m;
-  for (const ExportNode& n : nodes) m.append(n.mesh);
-  return m;
-}
-
 // The spread (standard deviation) of brightness over the pixels the model
 // covers: the ear's folds shade from light to dark; the inner face of the
 // block of head is flat but for its rounded rim (default ear at preview:
@@ -246,7 +233,7 @@ double shadeSpread(const Mesh& mesh, View view, bool leftEar) {
 // its outside as it does a right ear's, not the inner face of the block of
 // head behind it.
 TEST(Export, RenderDrawsALeftEarFromItsOwnSide) {
-  Mesh right = previewOf("ear.ear"), left = previewOf("ear-left.ear");
+  Mesh right = test::buildModel("ear.ear", Quality::Preview), left = test::buildModel("ear-left.ear", Quality::Preview);
   EarSide rs = earSide(right), ls = earSide(left);
   EXPECT_EQ(rs.kind, EarSide::BothSides);
   EXPECT_TRUE(rs.right);

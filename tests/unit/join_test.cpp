@@ -521,19 +521,6 @@ TEST(Join, CreaseArgumentsAreChecked) {
   test::expectError(two + "part c = blend(a, b, radius: 1 mm, crease: 2)\n", "18:36", "no argument named 'crease'");
 }
 
-// A shipped model (a path under models/) built through the library: its one
-// exported mesh, or an empty one when it did not build.
-Mesh buildModel(const std::string& name, Quality q = Quality::Final) {
-  Diagnostics d;
-  Scene s = evaluateFile(std::string(PINNA_SOURCE_DIR) + "/models/" + name, EvalOptions{}, d);
-  BuildOptions bo;
-  bo.quality = q;
-  std::vector<ExportNode> nodes = buildScene(s, bo, d);
-  EXPECT_FALSE(d.hasErrors()) << name << "\n" << d.formatBrief();
-  EXPECT_EQ(nodes.size(), 1u) << name;
-  return nodes.size() == 1 ? nodes[0].mesh : Mesh{};
-}
-
 // The bound on creases: built at final quality, the default ear's largest
 // dihedral angle is at most 25 degrees and its 99.9th percentile at most 10
 // (it asks for no creases); the plain unions and cuts it starts from, at
@@ -542,7 +529,7 @@ TEST(Build, TheDefaultEarHasNoCreases) {
   // Under the sanitizers the build takes minutes and checks nothing about
   // memory that Models/ShippedModel.BuildsToAValidWatertightFile/ear does not.
   if (test::kSanitized) GTEST_SKIP() << "the figures are checked by the plain suite";
-  Mesh fin = buildModel("ear.ear"), pre = buildModel("ear.ear", Quality::Preview);
+  Mesh fin = test::buildModel("ear.ear"), pre = test::buildModel("ear.ear", Quality::Preview);
   ASSERT_TRUE(meshStats(fin).closed());
   DihedralStats f = dihedralStats(fin), p = dihedralStats(pre);
   EXPECT_EQ(f.creaseEdges, 0u);
@@ -560,17 +547,11 @@ TEST(Build, TheDefaultEarHasNoCreases) {
 TEST(Build, TheEarBuildsWithItsIncisureAnywhereInItsTravel) {
   if (test::kSanitized) GTEST_SKIP() << "four final builds: the plain suite runs them";
   for (const char* lip : {"-2mm", "5.5mm", "5.6mm", "8mm"}) {
-    Diagnostics d;
-    EvalOptions eo;
-    eo.defines = {{"lip_shift", lip}};
-    Scene s = evaluateFile(std::string(PINNA_SOURCE_DIR) + "/models/ear.ear", eo, d);
-    std::vector<ExportNode> nodes = buildScene(s, BuildOptions{}, d);
-    EXPECT_FALSE(d.hasErrors()) << "lip_shift " << lip << "\n" << d.formatBrief();
-    ASSERT_EQ(nodes.size(), 1u) << lip;
-    MeshStats st = meshStats(nodes[0].mesh);
-    EXPECT_TRUE(st.closed()) << lip;
-    EXPECT_TRUE(st.manifold()) << lip;
-    EXPECT_EQ(st.components, 1u) << lip;
+    SCOPED_TRACE(std::string("lip_shift ") + lip);
+    MeshStats st = meshStats(test::buildModel("ear.ear", Quality::Final, {{"lip_shift", lip}}));
+    EXPECT_TRUE(st.closed());
+    EXPECT_TRUE(st.manifold());
+    EXPECT_EQ(st.components, 1u);
   }
 }
 
@@ -578,7 +559,7 @@ TEST(Build, TheLeftEarIsTheMirroredRightEar) {
   // At preview under the sanitizers, where two final builds take minutes; the
   // mirror is the same at either quality.
   Quality q = test::kSanitized ? Quality::Preview : Quality::Final;
-  Mesh right = buildModel("ear.ear", q), left = buildModel("ear-left.ear", q);
+  Mesh right = test::buildModel("ear.ear", q), left = test::buildModel("ear-left.ear", q);
   MeshStats r = meshStats(right), l = meshStats(left);
   ASSERT_TRUE(l.closed());
   EXPECT_GT(l.volume, 0);  // outward after the mirror

@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "pinna/build.hpp"
 #include "pinna/eval.hpp"
 #include "pinna/grammar.hpp"
 #include "pinna/population.hpp"
@@ -82,6 +83,22 @@ section s {
   curve (-1, -1), (1, -1), (1, 0)
 }
 )";
+
+/// A shipped model (a path under models/) built through the library, with
+/// `defines` set: its one exported mesh, or an empty one when it did not
+/// build.
+inline Mesh buildModel(const std::string& name, Quality q = Quality::Final, const std::vector<Define>& defines = {}) {
+  Diagnostics d;
+  EvalOptions eo;
+  eo.defines = defines;
+  Scene s = evaluateFile(std::string(PINNA_SOURCE_DIR) + "/models/" + name, eo, d);
+  BuildOptions bo;
+  bo.quality = q;
+  std::vector<ExportNode> nodes = buildScene(s, bo, d);
+  EXPECT_FALSE(d.hasErrors()) << name << "\n" << d.formatBrief();
+  EXPECT_EQ(nodes.size(), 1u) << name;
+  return nodes.size() == 1 ? nodes[0].mesh : Mesh{};
+}
 
 /// Evaluates every script under models/ (it must evaluate without error) and
 /// calls check(path, scene, diags) for each; returns how many there were.
