@@ -115,10 +115,22 @@ std::map<std::string, double> paramsWith(const std::vector<Define>& defines) {
   return values;
 }
 
+bool isAngle(const char* measure) { return measure[0] == 't'; }  // theta1, theta2
+
 // A band round `value`: `fraction` of it for a length, `degrees` for an
-// angle (theta1, theta2).
+// angle.
 double band(const char* name, double value, double fraction, double degrees) {
-  return name[0] == 't' ? degrees : fraction * value;
+  return isAngle(name) ? degrees : fraction * value;
+}
+
+// The script measures how far the incisure has moved from the default ear's
+// (the antihelix's foot and the notch follow it) against `lip_default`,
+// typed once; it must be what `lip_shift` comes to at the default measures.
+TEST(Control, TheIncisuresDefaultIsTheDefaultEarsLipShift) {
+  std::map<std::string, double> p = paramsWith({});
+  ASSERT_TRUE(p.count("lip_shift") && p.count("lip_default"));
+  EXPECT_NEAR(p.at("lip_shift"), p.at("lip_default"), 1e-9);
+  EXPECT_GT(std::abs(paramsWith({{"d1", "17mm"}}).at("lip_shift") - p.at("lip_default")), 1.0);
 }
 
 TEST_P(Control, TheBuiltEarMeasuresAsAsked) {
@@ -131,8 +143,7 @@ TEST_P(Control, TheBuiltEarMeasuresAsAsked) {
   std::vector<std::string> args = {"build", earScript(), "-o", glb};
   std::vector<Define> asked;
   for (const auto& [name, value] : t.asks) {
-    bool angle = name[0] == 't';
-    asked.push_back({name, std::to_string(value) + (angle ? "deg" : "mm")});
+    asked.push_back({name, std::to_string(value) + (isAngle(name) ? "deg" : "mm")});
     args.push_back("-D");
     args.push_back(std::string(name) + "=" + asked.back().value);
   }

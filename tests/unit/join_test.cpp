@@ -196,23 +196,15 @@ TEST(Build, AnEarWhoseRoundedJoinWouldCrossItselfBuilds) {
   // each join's output rounded before the next join, the pinna's rounded
   // union crossed itself where the concha is cut from it, and the build
   // failed ("a solid intersects itself where the two meet").
-  Diagnostics d;
-  EvalOptions opts;
-  opts.defines = {{"d1", "22.677mm"}, {"d2", "6.224mm"},  {"d3", "13.358mm"},     {"d4", "21.989mm"},
-                  {"d5", "73.586mm"}, {"d6", "29.751mm"}, {"d7", "4.181mm"},      {"d8", "11.46mm"},
-                  {"theta1", "8.892878deg"}, {"theta2", "35.245499deg"}};
-  Scene s = evaluateFile(std::string(PINNA_SOURCE_DIR) + "/models/ear.ear", opts, d);
-  ASSERT_FALSE(d.hasErrors()) << d.formatBrief();
-  BuildOptions bo;
-  bo.quality = Quality::Preview;
-  std::vector<ExportNode> nodes = buildScene(s, bo, d);
-  ASSERT_FALSE(d.hasErrors()) << d.formatBrief();
-  ASSERT_EQ(nodes.size(), 1u);
-  MeshStats st = meshStats(nodes[0].mesh);
+  Mesh m = test::buildModel("ear.ear", Quality::Preview,
+                            {{"d1", "22.677mm"}, {"d2", "6.224mm"}, {"d3", "13.358mm"}, {"d4", "21.989mm"},
+                             {"d5", "73.586mm"}, {"d6", "29.751mm"}, {"d7", "4.181mm"}, {"d8", "11.46mm"},
+                             {"theta1", "8.892878deg"}, {"theta2", "35.245499deg"}});
+  MeshStats st = meshStats(m);
   EXPECT_TRUE(st.closed());
   EXPECT_TRUE(st.manifold());
   EXPECT_EQ(st.components, 1u);
-  EXPECT_FALSE(selfIntersects(nodes[0].mesh));
+  EXPECT_FALSE(selfIntersects(m));
 }
 
 TEST(Join, DifferenceCutsAwayTheSecondSolid) {
