@@ -8,7 +8,8 @@
 // For a final-quality output the fit then polishes: a final build measures
 // the preview of the same params plus an offset that changes slowly, so
 // preview steps aim at the targets less that offset, and a final build
-// checks each round.
+// checks each round. A step that carries a measure not asked for far from
+// where the fit's first build put it is refused.
 #pragma once
 
 #include <map>

@@ -186,6 +186,31 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
     if (!gain) step.setZero();
     return step;
   };
+  // The measures not asked for stay about where the asked ear put them: a
+  // step that loses one, or carries a length far from the fit's first build
+  // of its quality and further than the ear it starts from, is refused like
+  // a step that makes the ear worse (a feature not asked about has run into
+  // another: the incisure's notch into the pit round the canal, where d7
+  // falls from 5.2 to 1.7 mm within a twentieth of a millimetre of d1). The
+  // angles are the pose's, taken on the whole outline, and a round outline
+  // has no axis of its own: theta1 may turn by any amount there.
+  const Measurement firstPreview = m;
+  auto strays = [&](const Measurement& next, const Measurement& from, const Measurement& first) {
+    for (int i = 0; i < kMeasureCount; ++i) {
+      const auto u = static_cast<size_t>(i);
+      if (targets.count(i) || !first.value[u]) continue;
+      if (!next.value[u]) {
+        if (from.value[u]) return true;
+        continue;
+      }
+      if (i >= 8) continue;
+      const double away = std::abs(*next.value[u] - *first.value[u]);
+      const double limit = std::max(0.15 * std::abs(*first.value[u]), 1.0);
+      const double before = from.value[u] ? std::abs(*from.value[u] - *first.value[u]) : HUGE_VAL;
+      if (away > limit && away > before) return true;
+    }
+    return false;
+  };
   out.converged = close(r);
   auto stepOnce = [&](int& budget) {
     Eigen::VectorXd step = bounded(-jacobian.fullPivLu().solve(r), quality == Quality::Final);
@@ -205,7 +230,7 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
       built = build(nm, attempt);
       if (!built) continue;
       nr = residual(nm);
-      if (merit(nr) <= merit(r)) break;
+      if (merit(nr) <= merit(r) && !strays(nm, m, firstPreview)) break;
       built = false;
     }
     if (!built) {
@@ -262,6 +287,7 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
       Built best = std::move(taken);
       Eigen::VectorXd bestX = x;
       Measurement bestM = fm;
+      const Measurement firstFinal = fm;
       auto finalMerit = [&](const Measurement& mm) { return meritAt(measured(mm) - start, true); };
       auto finalClose = [&](const Measurement& mm) { return within(measured(mm) - start, true); };
       out.converged = finalClose(fm);
@@ -308,7 +334,7 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
             Measurement cm;
             const bool built = build(cm, again);
             quality = Quality::Preview;
-            if (!built || finalMerit(cm) >= finalMerit(bestM)) continue;
+            if (!built || finalMerit(cm) >= finalMerit(bestM) || strays(cm, bestM, firstFinal)) continue;
             better = true;
             take();
             best = std::move(taken);

@@ -537,6 +537,35 @@ TEST(Fit, AFinalBuildThatFailsAtTheFittedValuesIsWalkedTowardTheScriptsOwn) {
   EXPECT_GT(r.timings.blend, 0.0);  // a final build's stage times
 }
 
+TEST(Fit, AStepThatCarriesAMeasureNotAskedForAwayIsRefused) {
+  // An oval plate 4 mm shorter than d5 (so the fit must raise the param past
+  // what it measures) and 20 mm wide, but 35 mm wide once d5 passes 44 mm:
+  // asked for a 42 mm plate, the fit's steps toward a param of 46 mm would
+  // widen it, and d6, not asked for, would jump from 20 to 35 mm.
+  const std::string src = "param d5 = 42 mm\n"
+                          "param w = 20 mm + clamp((d5 - 44 mm) * 100, 0 mm, 15 mm)\n"
+                          "rule oval(a, b) = section {\n start (a / 2, 0)\n"
+                          " curve (a / 2, 0.552 * b / 2), (0.552 * a / 2, b / 2), (0, b / 2)\n"
+                          " smooth (-a / 2, 0.552 * b / 2), (-a / 2, 0)\n"
+                          " smooth (-0.552 * a / 2, -b / 2), (0, -b / 2)\n"
+                          " smooth (a / 2, -0.552 * b / 2), (a / 2, 0)\n}\n"
+                          "path thick {\n start (0, -8 mm, 0)\n line (0, -4 mm, 0)\n}\n"
+                          "part plate = sweep thick {\n samples 64\n between 1\n up (0, 0, 1)\n cap flat\n"
+                          " key 0 oval(w, d5 - 4 mm)\n key 1 oval(w, d5 - 4 mm)\n}\n"
+                          "export plate\n";
+  const fs::path file = writeScript("fit-strays.ear", src);
+  Diagnostics d;
+  FitResult r;
+  ASSERT_TRUE(fitToMeasures(file.string(), EvalOptions{}, {{4, 42.0}}, FitOptions{}, r, d)) << d.formatBrief();
+  EXPECT_FALSE(d.hasErrors()) << d.formatBrief();
+  ASSERT_TRUE(r.measured.value[4] && r.measured.value[5]);
+  EXPECT_NEAR(*r.measured.value[5], 20.0, 0.5);  // still the plate's own width
+  ASSERT_EQ(r.defines.size(), 1u);
+  EXPECT_LE(std::stod(r.defines[0].value), 44.15);  // short of the widening
+  EXPECT_GT(*r.measured.value[4], 39.0);  // it went as far toward 42 as it could
+  EXPECT_FALSE(r.converged);
+}
+
 TEST(Fit, TheFinalPolishAimsThePreviewPastWhatSmoothingTakesOff) {
   // A disc d5 across and 4 mm thick, its rim a polygon of 12 sides,
   // smoothed at final quality: subdivision draws the corners in toward the
