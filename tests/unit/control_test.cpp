@@ -49,7 +49,7 @@ const std::vector<Target>& targets() {
       {"leaning", {{"theta1", 35}}},
       {"flat", {{"theta2", 22}}},
       {"flared", {{"theta2", 34}}, {"d3"}},
-      {"short_cavum", {{"d1", 16.5}}, {"d7"}},
+      {"short_cavum", {{"d1", 16.5}}},
       {"tall_cavum", {{"d1", 21}}, {"d7"}},
       {"short_cymba", {{"d2", 5.5}}},
       {"tall_cymba", {{"d2", 8.5}}},
@@ -58,7 +58,7 @@ const std::vector<Target>& targets() {
       {"narrow_notch", {{"d7", 4.2}}},
       {"narrowest_notch", {{"d7", 2.7}}},  // CIPIC's smallest
       {"wide_notch", {{"d7", 7}}},
-      {"narrow_cavum", {{"d3", 13}}},
+      {"narrow_cavum", {{"d3", 13}}, {"d7"}},  // the notch widens 10% as the cavum's back comes forward
       {"wide_cavum", {{"d3", 16}}},
       {"wide_ear_wide_cavum", {{"d6", 33}, {"d3", 17.5}}},  // d3 near its ceiling there
       {"small_ear", {{"d5", 60}, {"d6", 27}, {"theta2", 24}}},
@@ -188,6 +188,27 @@ TEST_P(Control, TheBuiltEarMeasuresAsAsked) {
 
 INSTANTIATE_TEST_SUITE_P(Targets, Control, ::testing::ValuesIn(targets()),
                          [](const auto& p) { return std::string(p.param.name); });
+
+// A flat ear (CIPIC subject 133's left, theta2 5.8 degrees) built at its
+// measures as params: its sheet lies so near the head that the cymba is
+// cut mostly behind the head's surface. Cut before the head was joined, the
+// head filled it again: the inferior crus stood 0.2 mm over it, so the
+// measure took the helix rim for it (d2 31.7 mm) and found no fossa (d4).
+TEST(Control, AFlatEarKeepsItsCymba) {
+  if (test::kSanitized) GTEST_SKIP() << "a final build takes minutes under the sanitizers";
+  std::vector<std::string> args = {"measure", earScript(), "--json", "--no-fit"};
+  for (const char* d : {"d1=19.742mm", "d2=7.072mm", "d3=16.144mm", "d4=21.184mm", "d5=68.405mm", "d6=28.426mm",
+                        "d7=6.068mm", "d8=9.561mm", "theta1=31.986deg", "theta2=5.809deg"})
+    args.insert(args.end(), {"-D", d});
+  test::ChildResult r = test::runChild(args, {}, 600);
+  ASSERT_EQ(r.status, 0) << r.err;
+  nlohmann::json m = nlohmann::json::parse(r.out);
+  ASSERT_TRUE(m["theta2"].is_number() && m["d2"].is_number() && m["d4"].is_number()) << r.out;
+  EXPECT_LT(m["theta2"].get<double>(), 8.0) << r.out;  // flat, as asked
+  EXPECT_GT(m["d2"].get<double>(), 5.0) << r.out;
+  EXPECT_LT(m["d2"].get<double>(), 11.0) << r.out;  // CIPIC's largest is 10.46
+  EXPECT_GT(m["d4"].get<double>(), 15.0) << r.out;
+}
 
 TEST(Control, AtLeastTwentyTargetsCoverEveryControlledMeasure) {
   EXPECT_GE(targets().size(), 20u);
