@@ -542,13 +542,9 @@ TEST(Fit, AStepThatCarriesAMeasureNotAskedForAwayIsRefused) {
   // what it measures) and 20 mm wide, but 35 mm wide once d5 passes 44 mm:
   // asked for a 42 mm plate, the fit's steps toward a param of 46 mm would
   // widen it, and d6, not asked for, would jump from 20 to 35 mm.
-  const std::string src = "param d5 = 42 mm\n"
-                          "param w = 20 mm + clamp((d5 - 44 mm) * 100, 0 mm, 15 mm)\n"
-                          "rule oval(a, b) = section {\n start (a / 2, 0)\n"
-                          " curve (a / 2, 0.552 * b / 2), (0.552 * a / 2, b / 2), (0, b / 2)\n"
-                          " smooth (-a / 2, 0.552 * b / 2), (-a / 2, 0)\n"
-                          " smooth (-0.552 * a / 2, -b / 2), (0, -b / 2)\n"
-                          " smooth (a / 2, -0.552 * b / 2), (a / 2, 0)\n}\n"
+  const std::string src = std::string("param d5 = 42 mm\n"
+                                      "param w = 20 mm + clamp((d5 - 44 mm) * 100, 0 mm, 15 mm)\n") +
+                          test::kOval +
                           "path thick {\n start (0, -8 mm, 0)\n line (0, -4 mm, 0)\n}\n"
                           "part plate = sweep thick {\n samples 64\n between 1\n up (0, 0, 1)\n cap flat\n"
                           " key 0 oval(w, d5 - 4 mm)\n key 1 oval(w, d5 - 4 mm)\n}\n"

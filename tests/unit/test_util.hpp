@@ -137,19 +137,22 @@ part tight = sweep bend {
 }
 )";
 
-/// A plate d5 tall, centred on the origin (`d5` is its script's own value),
-/// joined to a post across it at height `postZ` (an expression, which may
-/// use d5): the union fails where the plate does not reach the post.
-inline std::string plateAndPost(const std::string& d5, const std::string& postZ) {
-  return "param d5 = " + d5 + R"(
-rule oval(w, h) = section {
+/// An elliptic section `w` across and `h` high, centred on the origin, for
+/// scripts that follow a preamble of their own: `oval(w, h)`.
+inline const char* const kOval = R"(rule oval(w, h) = section {
   start (w / 2, 0)
   curve (w / 2, 0.276 * h), (0.276 * w, h / 2), (0, h / 2)
   smooth (-w / 2, 0.276 * h), (-w / 2, 0)
   smooth (-0.276 * w, -h / 2), (0, -h / 2)
   smooth (w / 2, -0.276 * h), (w / 2, 0)
 }
-path up {
+)";
+
+/// A plate d5 tall, centred on the origin (`d5` is its script's own value),
+/// joined to a post across it at height `postZ` (an expression, which may
+/// use d5): the union fails where the plate does not reach the post.
+inline std::string plateAndPost(const std::string& d5, const std::string& postZ) {
+  return "param d5 = " + d5 + "\n" + kOval + R"(path up {
   start (0, -6 mm, -d5 / 2)
   line (0, -6 mm, d5 / 2)
 }
