@@ -54,7 +54,17 @@ using SeamSegment = std::array<Vec3, 2>;
 /// join left it before rounding (`JoinResult::exact`): the join then starts
 /// from that, so a chain of joins is rounded only once, at its end. A
 /// rounding can make a surface cross itself where the next join meets it.
+/// `wants` says what of the result the caller uses besides `exact`: without
+/// `rounded`, `out` gets only the part names (a join whose result only other
+/// joins take skips the rounding, which evaluates every new vertex exactly);
+/// without `seamPoints`, `seam` is left as it is (`touched` is told all the
+/// same). Either way the exact result, and so every later join and the
+/// rounding at the end, is the same.
 struct ExactSolid;  // opaque: CGAL's types stay in src/kernel/
+struct JoinWants {
+  bool rounded = true;
+  bool seamPoints = true;
+};
 struct JoinResult {
   std::vector<bool> touched, separate;
   size_t failed = 0;
@@ -63,7 +73,7 @@ struct JoinResult {
 };
 bool joinSolids(bool difference, const std::vector<const Mesh*>& inputs, Mesh& out, std::vector<SeamSegment>& seam,
                 JoinResult& result, const std::vector<bool>& checked = {},
-                const std::vector<const ExactSolid*>& exact = {});
+                const std::vector<const ExactSolid*>& exact = {}, const JoinWants& wants = {});
 
 /// Two-input shorthands of joinSolids.
 bool unionSolids(const Mesh& a, const Mesh& b, Mesh& out, std::vector<SeamSegment>& seam, std::string& error);

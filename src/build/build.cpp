@@ -44,18 +44,30 @@ struct Built {
 class Builder {
  public:
   Builder(const Scene& s, const BuildOptions& o, Diagnostics& d, BuildTimings& t, const std::vector<int>& roots)
-      : scene_(s), opts_(o), diags_(d), t_(t), uses_(s.solids.size(), 0) {
+      : scene_(s), opts_(o), diags_(d), t_(t), uses_(s.solids.size(), 0), rounded_(s.solids.size(), 0) {
     threads_ = resolveThreads(opts_.threads);
     for (const Solid& solid : s.solids)
-      for (int in : solid.inputs) ++uses_[static_cast<size_t>(in)];
-    for (int r : roots) ++uses_[static_cast<size_t>(r)];
+      for (int in : solid.inputs) {
+        ++uses_[static_cast<size_t>(in)];
+        if (!isJoin(solid)) rounded_[static_cast<size_t>(in)] = 1;
+      }
+    for (int r : roots) {
+      ++uses_[static_cast<size_t>(r)];
+      rounded_[static_cast<size_t>(r)] = 1;
+    }
   }
 
   /// A builder for one input of a join that `parent` builds side by side
   /// with its other inputs: it reads the parent's sweeps and memo (which do
   /// not change meanwhile) and keeps its own diagnostics, timings and memo.
   Builder(const Builder& parent, Diagnostics& d, BuildTimings& t)
-      : scene_(parent.scene_), opts_(parent.opts_), diags_(d), t_(t), uses_(parent.uses_), parent_(&parent) {}
+      : scene_(parent.scene_),
+        opts_(parent.opts_),
+        diags_(d),
+        t_(t),
+        uses_(parent.uses_),
+        rounded_(parent.rounded_),
+        parent_(&parent) {}
 
   /// Sweeps every sweep the roots use, on the build's threads, before the
   /// joins need them. False (after reporting) if any failed.
@@ -187,7 +199,7 @@ class Builder {
       }
       case Solid::Kind::Union:
       case Solid::Kind::Blend:
-      case Solid::Kind::Difference: return join(s, out);
+      case Solid::Kind::Difference: return join(s, index, out);
       case Solid::Kind::Smooth: {
         if (!build(s.inputs[0], out)) return false;
         if (opts_.quality == Quality::Preview) return true;
@@ -313,7 +325,11 @@ class Builder {
     return all;
   }
 
-  bool join(const Solid& s, Built& out) {
+  static bool isJoin(const Solid& s) {
+    return s.kind == Solid::Kind::Union || s.kind == Solid::Kind::Blend || s.kind == Solid::Kind::Difference;
+  }
+
+  bool join(const Solid& s, int index, Built& out) {
     std::vector<Built> inputs(s.inputs.size());
     if (!buildInputs(s, inputs)) return false;
     if (!checkInputs(s, inputs)) return false;
@@ -330,9 +346,17 @@ class Builder {
     Built acc;
     std::vector<SeamSegment> ownSeam;
     JoinResult jr;
+    bool rounds = s.kind == Solid::Kind::Blend || (s.kind == Solid::Kind::Difference && s.radius > 0);
+    const bool blends = rounds && opts_.quality == Quality::Final;
+    // The rounded mesh only where something other than a join takes it (an
+    // export, a transform, a smoothing) or the blend below moves it; the seam's
+    // points only for the blend or the crease.
+    JoinWants wants;
+    wants.rounded = blends || rounded_[static_cast<size_t>(index)];
+    wants.seamPoints = blends || s.crease > 0;
     bool threw = true;
     bool ok = stage(s, cut ? "difference" : "union", t_.unite, [&] {
-      bool joined = joinSolids(cut, meshes, acc.mesh, ownSeam, jr, checked, exact);
+      bool joined = joinSolids(cut, meshes, acc.mesh, ownSeam, jr, checked, exact, wants);
       threw = false;
       return joined;
     });
@@ -365,8 +389,7 @@ class Builder {
     for (const Built& b : inputs) creases.insert(creases.end(), b.mesh.creases.begin(), b.mesh.creases.end());
     if (s.crease > 0)
       for (const SeamSegment& seg : ownSeam) creases.push_back({seg[0], seg[1], static_cast<float>(s.crease)});
-    bool rounds = s.kind == Solid::Kind::Blend || (s.kind == Solid::Kind::Difference && s.radius > 0);
-    if (rounds && opts_.quality == Quality::Final) {
+    if (blends) {
       BlendOptions bo;
       bo.radius = s.radius;
       std::string err;
@@ -402,6 +425,7 @@ class Builder {
   BuildTimings& t_;
   int threads_ = 1;
   std::vector<int> uses_;  // how many joins, transforms and exports use each solid
+  std::vector<char> rounded_;  // whether anything but a join uses each solid's mesh
   std::map<int, Built> memo_;
   std::map<int, Built> swept_;  // every used sweep, made up front (by the root builder)
   const Builder* parent_ = nullptr;

@@ -25,6 +25,7 @@
 #endif
 
 #include <algorithm>
+#include <array>
 #include <list>
 #include <stdexcept>
 
@@ -190,17 +191,23 @@ kernel::ExactSurfaceMesh canonicalExact(const kernel::ExactSurfaceMesh& m) {
   std::vector<uint32_t> newIndex(m.num_vertices(), 0);
   for (size_t i = 0; i < vs.size(); ++i) newIndex[vs[i]] = static_cast<uint32_t>(i);
   auto part = m.property_map<SM::Face_index, int32_t>("f:part");
+  // Corefinement leaves triangles only.
   struct Face {
-    std::vector<uint32_t> v;
+    std::array<uint32_t, 3> v;
     int32_t part;
   };
   std::vector<Face> faces;
   faces.reserve(m.number_of_faces());
   for (SM::Face_index f : m.faces()) {
     Face face{{}, part.second ? part.first[f] : 0};
-    for (SM::Vertex_index v : CGAL::vertices_around_face(m.halfedge(f), m)) face.v.push_back(newIndex[v]);
+    size_t k = 0;
+    for (SM::Vertex_index v : CGAL::vertices_around_face(m.halfedge(f), m)) {
+      if (k == 3) throw std::logic_error("a joined face is not a triangle");
+      face.v[k++] = newIndex[v];
+    }
+    if (k != 3) throw std::logic_error("a joined face is not a triangle");
     std::rotate(face.v.begin(), std::min_element(face.v.begin(), face.v.end()), face.v.end());
-    faces.push_back(std::move(face));
+    faces.push_back(face);
   }
   std::stable_sort(faces.begin(), faces.end(), [](const Face& a, const Face& b) {
     return a.v != b.v ? a.v < b.v : a.part < b.part;
@@ -210,11 +217,8 @@ kernel::ExactSurfaceMesh canonicalExact(const kernel::ExactSurfaceMesh& m) {
             static_cast<SM::size_type>(faces.size()));
   for (SM::Vertex_index v : vs) c.add_vertex(m.point(v));
   auto cpart = c.add_property_map<SM::Face_index, int32_t>("f:part", 0).first;
-  std::vector<SM::Vertex_index> cycle;
   for (const Face& f : faces) {
-    cycle.clear();
-    for (uint32_t i : f.v) cycle.push_back(SM::Vertex_index(i));
-    SM::Face_index nf = c.add_face(cycle);
+    SM::Face_index nf = c.add_face(SM::Vertex_index(f.v[0]), SM::Vertex_index(f.v[1]), SM::Vertex_index(f.v[2]));
     // The same faces of a valid mesh, so this cannot happen; if it does, the
     // join's stage reports it as pinna's fault.
     if (nf == SM::null_face()) throw std::logic_error("a joined face could not be copied in canonical order");
@@ -252,7 +256,8 @@ void removeRoundedSlivers(Mesh& out) {
 // steps: a chain of unions rounded to doubles after every step left crossing
 // slivers at triple junctions.
 bool joinSolids(bool difference, const std::vector<const Mesh*>& inputs, Mesh& out, std::vector<SeamSegment>& seam,
-                JoinResult& result, const std::vector<bool>& checked, const std::vector<const ExactSolid*>& exact) {
+                JoinResult& result, const std::vector<bool>& checked, const std::vector<const ExactSolid*>& exact,
+                const JoinWants& wants) {
   namespace PMP = CGAL::Polygon_mesh_processing;
   namespace params = CGAL::parameters;
   using SM = kernel::ExactSurfaceMesh;
@@ -322,9 +327,11 @@ bool joinSolids(bool difference, const std::vector<const Mesh*>& inputs, Mesh& o
                      " is not a manifold surface (the solids touch along a line or at a point)";
       return false;
     }
-    size_t before = seam.size();
+    bool met = false;
     for (SM::Edge_index e : mo.edges()) {
       if (!seamMap[e]) continue;
+      met = true;
+      if (!wants.seamPoints) break;
       const auto& p = mo.point(mo.vertex(e, 0));
       const auto& q = mo.point(mo.vertex(e, 1));
       seam.push_back({Vec3(kernel::toDouble(p.x()), kernel::toDouble(p.y()), kernel::toDouble(p.z())),
@@ -332,18 +339,22 @@ bool joinSolids(bool difference, const std::vector<const Mesh*>& inputs, Mesh& o
     }
     mo.remove_property_map(seamMap);
     std::size_t now = countComponents(mo);
-    result.touched[i] = seam.size() > before;
+    result.touched[i] = met;
     result.separate[i] = now > comps;
     comps = now;
     names.insert(names.end(), inputs[i]->partNames.begin(), inputs[i]->partNames.end());
     acc = canonicalExact(mo);
   }
-  kernel::fromSurfaceMesh(acc, out);
-  removeRoundedSlivers(out);
+  if (wants.rounded) {
+    kernel::fromSurfaceMesh(acc, out);
+    removeRoundedSlivers(out);
+    // The order of doubles, ties kept in the exact order `acc` already has.
+    canonicalOrder(out);
+  } else {
+    out = Mesh{};
+  }
   out.partNames = names;
   result.exact = std::make_shared<const ExactSolid>(ExactSolid{std::move(acc)});
-  // The order of doubles, ties kept in the exact order `acc` already has.
-  canonicalOrder(out);
   // The seam too: sort its segments, each from its smaller end.
   for (SeamSegment& sg : seam) {
     auto less = [](const Vec3& a, const Vec3& b) {

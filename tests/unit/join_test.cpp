@@ -131,6 +131,42 @@ TEST(Join, AChainOfJoinsGivenTheExactResultIsRoundedOnlyAtItsEnd) {
   EXPECT_TRUE(meshStats(chained).closed());
 }
 
+TEST(Join, AJoinThatOnlyAnotherJoinTakesSkipsItsRoundingAndSeamAndChangesNothing) {
+  // The same chain as above, its first join asked for neither the rounded
+  // mesh nor the seam's points: it hands on the part names, the exact result
+  // and whether each input met the rest, and the chain's end is the same.
+  Mat4 turn = glm::rotate(Mat4(1.0), 0.7, Vec3(0.3, 1, 0.2));
+  Mesh a = box(Vec3(0), Vec3(2)), b = transformed(box(Vec3(0.5), Vec3(2.5)), turn),
+       c = transformed(box(Vec3(-0.5, 1, 0.2), Vec3(1.5, 3, 2.4)), turn);
+  a.partNames = {"a"}, b.partNames = {"b"}, c.partNames = {"c"};
+  Mesh fullFirst, bareFirst, fullEnd, bareEnd;
+  std::vector<SeamSegment> fullSeam, bareSeam;
+  JoinResult full1, bare1, full2, bare2;
+  ASSERT_TRUE(joinSolids(false, {&a, &b}, fullFirst, fullSeam, full1, {true, true})) << full1.error;
+  ASSERT_TRUE(joinSolids(false, {&a, &b}, bareFirst, bareSeam, bare1, {true, true}, {}, JoinWants{false, false}))
+      << bare1.error;
+  EXPECT_FALSE(fullFirst.positions.empty());
+  EXPECT_FALSE(fullSeam.empty());
+  EXPECT_TRUE(bareFirst.positions.empty());
+  EXPECT_TRUE(bareFirst.faceVerts.empty());
+  EXPECT_TRUE(bareSeam.empty());
+  EXPECT_EQ(bareFirst.partNames, (std::vector<std::string>{"a", "b"}));
+  EXPECT_EQ(bare1.touched, full1.touched);
+  EXPECT_EQ(bare1.separate, full1.separate);
+  ASSERT_TRUE(bare1.exact);
+  ASSERT_TRUE(joinSolids(false, {&fullFirst, &c}, fullEnd, fullSeam, full2, {false, true}, {full1.exact.get(), nullptr}))
+      << full2.error;
+  ASSERT_TRUE(joinSolids(false, {&bareFirst, &c}, bareEnd, bareSeam, bare2, {false, true}, {bare1.exact.get(), nullptr}))
+      << bare2.error;
+  ASSERT_EQ(bareEnd.positions.size(), fullEnd.positions.size());
+  for (size_t i = 0; i < fullEnd.positions.size(); ++i) ASSERT_EQ(bareEnd.positions[i], fullEnd.positions[i]) << i;
+  EXPECT_EQ(bareEnd.faceVerts, fullEnd.faceVerts);
+  EXPECT_EQ(bareEnd.facePart, fullEnd.facePart);
+  EXPECT_EQ(bareEnd.partNames, (std::vector<std::string>{"a", "b", "c"}));
+  EXPECT_FALSE(bareSeam.empty());  // the second join was asked for its seam
+  EXPECT_TRUE(meshStats(bareEnd).closed());
+}
+
 TEST(Join, TheRoundedResultDoesNotDependOnTheOrderItsInputsComeIn) {
   // A needle of a tetrahedron from inside a unit box out through its face
   // x = 1: its three long edges cross that face less than half a double's
@@ -314,6 +350,20 @@ TEST(Join, InputsBuiltSideBySideGiveWhatABuildInInputOrderGives) {
     ASSERT_EQ(two.size(), 1u) << joins << d2.formatBrief();
     EXPECT_EQ(one[0].mesh.positions, two[0].mesh.positions) << joins;
     EXPECT_EQ(one[0].mesh.faceVerts, two[0].mesh.faceVerts) << joins;
+  }
+  // A join's result that only other joins take is not rounded; one that a
+  // transform or an export takes is: the transformed join stands where it
+  // was moved, as big as the same join of moved parts.
+  {
+    Diagnostics d1, d2;
+    std::vector<ExportNode> moved = run("union(translate(union(a, b), (0, 6, 0)), a)", 1, d1);
+    std::vector<ExportNode> same = run("union(union(a2, b2), a)", 1, d2);
+    ASSERT_EQ(moved.size(), 1u) << d1.formatBrief();
+    ASSERT_EQ(same.size(), 1u) << d2.formatBrief();
+    MeshStats m = meshStats(moved[0].mesh), e = meshStats(same[0].mesh);
+    EXPECT_TRUE(m.closed());
+    EXPECT_GT(e.volume, 0);
+    EXPECT_NEAR(m.volume, e.volume, 1e-6 * e.volume);
   }
   for (const char* joins : {"union(union(a, far), union(a2, far2))", "union(union(a, b), union(a2, far2))"}) {
     Diagnostics d1, d2;
