@@ -2,7 +2,10 @@
 //
 // Consumes a Mesh (mm, model axes); produces PNG bytes rendered offscreen
 // with Mesa's OSMesa (llvmpipe): orthographic, the model framed to fill most
-// of the picture, skin shading with a key and a fill light, 2x supersampled.
+// of the picture, skin shading with a key and a fill light, each vertex
+// darkened by the share of the sky it cannot see past the model (ambient
+// occlusion from 128 directions, so hollows read as hollows), 2x
+// supersampled.
 #pragma once
 
 #include <string>

@@ -8,6 +8,8 @@
 #include <cmath>
 #include <vector>
 
+#include "pinna/parallel.hpp"
+
 #define STB_IMAGE_WRITE_IMPLEMENTATION
 #define STBI_WRITE_NO_STDIO
 #include <stb/stb_image_write.h>
@@ -41,6 +43,104 @@ void camera(View v, Vec3& toViewer, Vec3& up) {
     case View::ThreeQuarter: toViewer = glm::normalize(Vec3(0.55, -0.75, 0.35)); break;
     case View::Back: toViewer = glm::normalize(Vec3(-0.8, -0.45, 0.25)); break;
   }
+}
+
+// Ambient occlusion: the share of the sky each vertex sees past the rest of
+// the model, cosine-weighted, so that hollows (the conchae, the canal, the
+// fossae) darken as they do under daylight rather than shining like open
+// faces under the lamps. It is taken from height maps of the model along
+// kSkyDirections directions spread evenly over the sphere (a Fibonacci
+// lattice: the same every run): a vertex is lit from a direction when it
+// faces it and nothing in that direction's map stands above it. The maps
+// are drawn here rather than by OpenGL: Mesa's software rasterizer took
+// about 140 ms a map for the default ear's 584,896 triangles, nearly all
+// of them smaller than a map's pixel.
+constexpr int kSkyDirections = 128;
+constexpr int kSkyPixels = 512;  // per side of each height map
+
+Vec3 skyDirection(int i) {
+  const double golden = kPi * (3 - std::sqrt(5.0));
+  double z = 1 - (i + 0.5) * 2.0 / kSkyDirections, r = std::sqrt(std::max(0.0, 1 - z * z));
+  return Vec3(r * std::cos(golden * i), r * std::sin(golden * i), z);
+}
+
+std::vector<float> skyShare(const Mesh& tri) {
+  const size_t nv = tri.positions.size();
+  // Area-weighted vertex normals.
+  std::vector<Vec3> vn(nv, Vec3(0));
+  for (size_t k = 0; k + 2 < tri.faceVerts.size(); k += 3) {
+    const Vec3 &a = tri.positions[tri.faceVerts[k]], &b = tri.positions[tri.faceVerts[k + 1]],
+               &c = tri.positions[tri.faceVerts[k + 2]];
+    Vec3 n = glm::cross(b - a, c - a);
+    for (int i = 0; i < 3; ++i) vn[static_cast<size_t>(tri.faceVerts[k + i])] += n;
+  }
+  for (Vec3& n : vn) {
+    double l = glm::length(n);
+    n = l > 0 ? n / l : Vec3(0);
+  }
+  Vec3 lo(1e300), hi(-1e300);
+  for (const Vec3& p : tri.positions) lo = glm::min(lo, p), hi = glm::max(hi, p);
+  const Vec3 centre = 0.5 * (lo + hi);
+  const double radius = std::max(0.5 * glm::length(hi - lo), 1e-3) * 1.02;
+  const double scale = kSkyPixels / (2 * radius), pixel = 1 / scale;
+  // lit[i][v]: vertex v sees direction i's sky. Each direction writes its own.
+  std::vector<std::vector<bool>> lit(kSkyDirections);
+  parallelFor(kSkyDirections, resolveThreads(0), [&](size_t i) {
+    const Vec3 d = skyDirection(static_cast<int>(i));
+    const Vec3 side = std::abs(d.z) < 0.9 ? Vec3(0, 0, 1) : Vec3(1, 0, 0);
+    const Vec3 u = glm::normalize(glm::cross(side, d)), w = glm::cross(d, u);
+    // Each vertex in map pixels (pixel centres at whole numbers) and height.
+    std::vector<Vec3> m(nv);
+    for (size_t v = 0; v < nv; ++v) {
+      Vec3 q = tri.positions[v] - centre;
+      m[v] = Vec3((glm::dot(q, u) + radius) * scale - 0.5, (glm::dot(q, w) + radius) * scale - 0.5, glm::dot(q, d));
+    }
+    std::vector<float> top(static_cast<size_t>(kSkyPixels) * kSkyPixels, -1e30f);
+    for (size_t k = 0; k + 2 < tri.faceVerts.size(); k += 3) {
+      const Vec3 &a = m[static_cast<size_t>(tri.faceVerts[k])], &b = m[static_cast<size_t>(tri.faceVerts[k + 1])],
+                 &c = m[static_cast<size_t>(tri.faceVerts[k + 2])];
+      int x0 = std::max(0, static_cast<int>(std::ceil(std::min({a.x, b.x, c.x}))));
+      int x1 = std::min(kSkyPixels - 1, static_cast<int>(std::floor(std::max({a.x, b.x, c.x}))));
+      int y0 = std::max(0, static_cast<int>(std::ceil(std::min({a.y, b.y, c.y}))));
+      int y1 = std::min(kSkyPixels - 1, static_cast<int>(std::floor(std::max({a.y, b.y, c.y}))));
+      if (x0 > x1 || y0 > y1) continue;
+      double area = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
+      if (std::abs(area) < 1e-12) continue;
+      for (int py = y0; py <= y1; ++py)
+        for (int px = x0; px <= x1; ++px) {
+          // Barycentric weights of the pixel centre; inside when all are >= 0.
+          double wa = ((b.x - px) * (c.y - py) - (b.y - py) * (c.x - px)) / area;
+          double wb = ((c.x - px) * (a.y - py) - (c.y - py) * (a.x - px)) / area;
+          double wc = 1 - wa - wb;
+          if (wa < 0 || wb < 0 || wc < 0) continue;
+          float h = static_cast<float>(wa * a.z + wb * b.z + wc * c.z);
+          float& t = top[static_cast<size_t>(py) * kSkyPixels + px];
+          t = std::max(t, h);
+        }
+    }
+    lit[i].assign(nv, false);
+    for (size_t v = 0; v < nv; ++v) {
+      double facing = glm::dot(vn[v], d);
+      if (facing <= 0.05) continue;
+      int px = static_cast<int>(std::lround(m[v].x)), py = static_cast<int>(std::lround(m[v].y));
+      px = std::clamp(px, 0, kSkyPixels - 1), py = std::clamp(py, 0, kSkyPixels - 1);
+      // The slack a pixel's width of the vertex's own slope needs.
+      double slack = std::min(0.1 + 1.5 * pixel * std::sqrt(1 - facing * facing) / facing, 2.0);
+      lit[i][v] = m[v].z >= top[static_cast<size_t>(py) * kSkyPixels + px] - slack;
+    }
+  });
+  std::vector<float> share(nv, 1.0f);
+  for (size_t v = 0; v < nv; ++v) {
+    double seen = 0, weight = 0;
+    for (int i = 0; i < kSkyDirections; ++i) {
+      double facing = glm::dot(vn[v], skyDirection(i));
+      if (facing <= 0.05) continue;
+      weight += facing;
+      if (lit[static_cast<size_t>(i)][v]) seen += facing;
+    }
+    if (weight > 0) share[v] = static_cast<float>(seen / weight);
+  }
+  return share;
 }
 
 void writeToString(void* ctx, void* data, int size) {
@@ -80,10 +180,13 @@ bool renderImage(const Mesh& mesh, const RenderOptions& o, Image& out, std::stri
   Vec3 sup = glm::cross(right, d);
 
   Mesh tri = triangulated(mesh);
+  std::vector<float> sky = skyShare(tri);
   std::vector<Vec3> normals = cornerNormals(tri, 50.0 * kPi / 180.0);
-  std::vector<float> vp, vn;
+  std::vector<float> vp, vn, vc;
   vp.reserve(tri.faceVerts.size() * 3);
   vn.reserve(tri.faceVerts.size() * 3);
+  vc.reserve(tri.faceVerts.size() * 4);
+  const float skin[] = {0.90f, 0.68f, 0.58f, 1.0f};
   double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
   for (size_t c = 0; c < tri.faceVerts.size(); ++c) {
     const Vec3& p = tri.positions[tri.faceVerts[c]];
@@ -97,6 +200,10 @@ bool renderImage(const Mesh& mesh, const RenderOptions& o, Image& out, std::stri
     vn.push_back(static_cast<float>(glm::dot(n, right)));
     vn.push_back(static_cast<float>(glm::dot(n, sup)));
     vn.push_back(static_cast<float>(glm::dot(n, toViewer)));
+    // A hollow that sees none of the sky keeps a third of the skin's light.
+    float lit = 0.33f + 0.67f * sky[static_cast<size_t>(tri.faceVerts[c])];
+    for (int k = 0; k < 3; ++k) vc.push_back(skin[k] * lit);
+    vc.push_back(1.0f);
   }
   // Frame the model: 8% margin, square pixels.
   double cx = 0.5 * (lo[0] + hi[0]), cy = 0.5 * (lo[1] + hi[1]);
@@ -135,14 +242,17 @@ bool renderImage(const Mesh& mesh, const RenderOptions& o, Image& out, std::stri
   glLightfv(GL_LIGHT1, GL_DIFFUSE, fillCol);
   glLightfv(GL_LIGHT1, GL_SPECULAR, black);
   glLightModelfv(GL_LIGHT_MODEL_AMBIENT, ambient);
-  const GLfloat skin[] = {0.90f, 0.68f, 0.58f, 1.0f}, spec[] = {0.35f, 0.30f, 0.28f, 1.0f};
-  glMaterialfv(GL_FRONT, GL_AMBIENT_AND_DIFFUSE, skin);
+  const GLfloat spec[] = {0.35f, 0.30f, 0.28f, 1.0f};
+  glColorMaterial(GL_FRONT, GL_AMBIENT_AND_DIFFUSE);
+  glEnable(GL_COLOR_MATERIAL);
   glMaterialfv(GL_FRONT, GL_SPECULAR, spec);
   glMaterialf(GL_FRONT, GL_SHININESS, 14.0f);
   glEnableClientState(GL_VERTEX_ARRAY);
   glEnableClientState(GL_NORMAL_ARRAY);
+  glEnableClientState(GL_COLOR_ARRAY);
   glVertexPointer(3, GL_FLOAT, 0, vp.data());
   glNormalPointer(GL_FLOAT, 0, vn.data());
+  glColorPointer(4, GL_FLOAT, 0, vc.data());
   glDrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(vp.size() / 3));
   glFinish();
   bool glOk = glGetError() == GL_NO_ERROR;

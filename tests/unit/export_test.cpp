@@ -206,6 +206,43 @@ TEST(Export, RenderWritesAPicture) {
     EXPECT_EQ(shell(exe + " render " + (dir / "e.glb").string() + " -o " + (dir / "v.png").string() + " --size 64x64 --view " + view), 0) << view;
 }
 
+// A hollow is drawn darker than an open face turned the same way: a plate
+// 40 mm across with a well 4 mm wide and 8 mm deep in its top, seen from
+// above. Lamps alone light the well's floor and the plate's top alike (both
+// face up); the share of the sky the floor sees is what darkens it.
+TEST(Export, RenderDarkensAHollowThatSeesLittleOfTheSky) {
+  std::string src = std::string(test::kDisc) +
+                    "path up {\n start (0, 0, -10)\n line (0, 0, 0)\n}\n"
+                    "path down {\n start (0, 0, 5)\n line (0, 0, -8)\n}\n"
+                    "part plate = sweep up {\n samples 96\n between 2\n up (0, 1, 0)\n cap flat\n"
+                    " key 0 disc(20)\n key 1 disc(20)\n}\n"
+                    "part well = sweep down {\n samples 32\n between 8\n up (0, 1, 0)\n cap flat\n"
+                    " key 0 disc(2)\n key 1 disc(2)\n}\n"
+                    "export difference(plate, well)\n";
+  Diagnostics d;
+  Scene scene = test::evalString(src, d);
+  ASSERT_FALSE(d.hasErrors()) << d.formatBrief();
+  BuildOptions bo;
+  bo.quality = Quality::Preview;
+  std::vector<ExportNode> nodes = buildScene(scene, bo, d);
+  ASSERT_EQ(nodes.size(), 1u) << d.formatBrief();
+  RenderOptions o;
+  o.view = View::Top;
+  o.width = o.height = 200;
+  Image img;
+  std::string err;
+  ASSERT_TRUE(renderImage(nodes[0].mesh, o, img, err)) << err;
+  auto brightness = [&](int x, int y) {
+    const unsigned char* p = &img.rgb[(static_cast<size_t>(y) * img.width + x) * 3];
+    return (p[0] + p[1] + p[2]) / 3.0;
+  };
+  // The plate fills the picture but for its 8% margin: the centre is the
+  // well's floor, a point halfway out is the plate's open top.
+  double floor = brightness(100, 100), top = brightness(100, 50);
+  EXPECT_LT(top, 240) << "the plate, not the background";
+  EXPECT_LT(floor, 0.7 * top) << "floor " << floor << ", open top " << top;
+}
+
 // The spread (standard deviation) of brightness over the pixels the model
 // covers: the ear's folds shade from light to dark; the inner face of the
 // block of head is flat but for its rounded rim (default ear at preview:
