@@ -613,6 +613,25 @@ TEST(Build, TheLeftEarIsTheMirroredRightEar) {
   // The right ear stands out toward -y, the left toward +y, from the head at y > 0 / y < 0.
   EXPECT_LT(r.min.y, -10);
   EXPECT_GT(l.max.y, 10);
+  // To the bit: the left is mirrored after smoothing, and negating y is exact.
+  // (Smoothed after the mirror, its reversed faces were refined in another
+  // order, and the same asks fitted on either side could end apart.)
+  ASSERT_EQ(left.positions.size(), right.positions.size());
+  ASSERT_EQ(left.faceVerts.size(), right.faceVerts.size());
+  size_t off = 0;
+  for (size_t i = 0; i < right.positions.size(); ++i) {
+    const Vec3 &a = left.positions[i], &b = right.positions[i];
+    off += !(a.x == b.x && a.y == -b.y && a.z == b.z);
+  }
+  EXPECT_EQ(off, 0u) << "vertices not mirrored exactly";
+  size_t at = 0, unreversed = 0;
+  for (size_t f = 0; f < right.faceSizes.size(); ++f) {
+    const int n = right.faceSizes[f];
+    for (int k = 0; k < n; ++k)
+      unreversed += left.faceVerts[at + static_cast<size_t>(k)] != right.faceVerts[at + static_cast<size_t>(n - 1 - k)];
+    at += static_cast<size_t>(n);
+  }
+  EXPECT_EQ(unreversed, 0u) << "faces not the right's reversed";
 }
 
 }  // namespace
