@@ -26,6 +26,7 @@ struct RenderOptions {
   // other side of the head plane, so each shows the same side of the ear.
   bool leftEar = false;
   int width = 800, height = 800;  // pixels, 16 to 4096
+  int threads = 0;  // for the shading of hollows; 0 = one per core; the picture is the same
 };
 
 /// Parses "lateral", "medial", "front", "top", "three-quarter" or "back" (from

@@ -328,6 +328,7 @@ int meshForPicture(const Args& a, pinna::Mesh& mesh) {
 
 int runRender(const Args& a) {
   pinna::RenderOptions ro;
+  ro.threads = a.threads;
   if (!pinna::viewFromName(a.view, ro.view)) {
     std::cerr << "pinna: error: unknown view '" << a.view << "': use lateral, medial, front, top, three-quarter or back\n";
     return kExitUsage;

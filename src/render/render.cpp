@@ -64,7 +64,7 @@ Vec3 skyDirection(int i) {
   return Vec3(r * std::cos(golden * i), r * std::sin(golden * i), z);
 }
 
-std::vector<float> skyShare(const Mesh& tri) {
+std::vector<float> skyShare(const Mesh& tri, int threads) {
   const size_t nv = tri.positions.size();
   // Area-weighted vertex normals.
   std::vector<Vec3> vn(nv, Vec3(0));
@@ -85,7 +85,7 @@ std::vector<float> skyShare(const Mesh& tri) {
   const double scale = kSkyPixels / (2 * radius), pixel = 1 / scale;
   // lit[i][v]: vertex v sees direction i's sky. Each direction writes its own.
   std::vector<std::vector<bool>> lit(kSkyDirections);
-  parallelFor(kSkyDirections, resolveThreads(0), [&](size_t i) {
+  parallelFor(kSkyDirections, resolveThreads(threads), [&](size_t i) {
     const Vec3 d = skyDirection(static_cast<int>(i));
     const Vec3 side = std::abs(d.z) < 0.9 ? Vec3(0, 0, 1) : Vec3(1, 0, 0);
     const Vec3 u = glm::normalize(glm::cross(side, d)), w = glm::cross(d, u);
@@ -159,6 +159,8 @@ bool renderImage(const Mesh& mesh, const RenderOptions& o, Image& out, std::stri
     error = "nothing to render";
     return false;
   }
+  Mesh tri = triangulated(mesh);
+  std::vector<float> sky = skyShare(tri, o.threads);
   const int ss = 2;  // supersampling
   const int W = o.width * ss, H = o.height * ss;
   OSMesaContext ctx = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, nullptr);
@@ -179,8 +181,6 @@ bool renderImage(const Mesh& mesh, const RenderOptions& o, Image& out, std::stri
   Vec3 right = glm::normalize(glm::cross(d, up));
   Vec3 sup = glm::cross(right, d);
 
-  Mesh tri = triangulated(mesh);
-  std::vector<float> sky = skyShare(tri);
   std::vector<Vec3> normals = cornerNormals(tri, 50.0 * kPi / 180.0);
   std::vector<float> vp, vn, vc;
   vp.reserve(tri.faceVerts.size() * 3);

@@ -241,6 +241,13 @@ TEST(Export, RenderDarkensAHollowThatSeesLittleOfTheSky) {
   double floor = brightness(100, 100), top = brightness(100, 50);
   EXPECT_LT(top, 240) << "the plate, not the background";
   EXPECT_LT(floor, 0.7 * top) << "floor " << floor << ", open top " << top;
+  // The same picture on one thread as on two.
+  for (int threads : {1, 2}) {
+    o.threads = threads;
+    Image again;
+    ASSERT_TRUE(renderImage(nodes[0].mesh, o, again, err)) << err;
+    EXPECT_EQ(again.rgb, img.rgb) << threads << " threads";
+  }
 }
 
 // The spread (standard deviation) of brightness over the pixels the model
