@@ -83,10 +83,12 @@ std::vector<float> skyShare(const Mesh& tri, int threads) {
   const Vec3 centre = 0.5 * (lo + hi);
   const double radius = std::max(0.5 * glm::length(hi - lo), 1e-3) * 1.02;
   const double scale = kSkyPixels / (2 * radius), pixel = 1 / scale;
+  std::vector<Vec3> dirs(kSkyDirections);
+  for (int i = 0; i < kSkyDirections; ++i) dirs[static_cast<size_t>(i)] = skyDirection(i);
   // lit[i][v]: vertex v sees direction i's sky. Each direction writes its own.
   std::vector<std::vector<bool>> lit(kSkyDirections);
   parallelFor(kSkyDirections, resolveThreads(threads), [&](size_t i) {
-    const Vec3 d = skyDirection(static_cast<int>(i));
+    const Vec3 d = dirs[i];
     const Vec3 side = std::abs(d.z) < 0.9 ? Vec3(0, 0, 1) : Vec3(1, 0, 0);
     const Vec3 u = glm::normalize(glm::cross(side, d)), w = glm::cross(d, u);
     // Each vertex in map pixels (pixel centres at whole numbers) and height.
@@ -132,11 +134,11 @@ std::vector<float> skyShare(const Mesh& tri, int threads) {
   std::vector<float> share(nv, 1.0f);
   for (size_t v = 0; v < nv; ++v) {
     double seen = 0, weight = 0;
-    for (int i = 0; i < kSkyDirections; ++i) {
-      double facing = glm::dot(vn[v], skyDirection(i));
+    for (size_t i = 0; i < dirs.size(); ++i) {
+      double facing = glm::dot(vn[v], dirs[i]);
       if (facing <= 0.05) continue;
       weight += facing;
-      if (lit[static_cast<size_t>(i)][v]) seen += facing;
+      if (lit[i][v]) seen += facing;
     }
     if (weight > 0) share[v] = static_cast<float>(seen / weight);
   }
