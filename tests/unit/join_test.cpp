@@ -634,5 +634,23 @@ TEST(Build, TheLeftEarIsTheMirroredRightEar) {
   EXPECT_EQ(unreversed, 0u) << "faces not the right's reversed";
 }
 
+// The block of head behind the ear has a flat back face, however flat the
+// pinna lies: its back mound, flared with the pinna, reaches deepest into the
+// head in the flattest ear (theta2 at CIPIC's least, 5.81 degrees), and in a
+// 16 mm block it stood 0.86 mm out of the face there (the deepest points were
+// the mound's top, a single point).
+TEST(Build, TheHeadsBackFaceStaysFlatBehindTheFlattestEar) {
+  Quality q = test::kSanitized ? Quality::Preview : Quality::Final;
+  Mesh m = test::buildModel("ear.ear", q, {{"theta2", "5.81deg"}});
+  MeshStats st = meshStats(m);
+  ASSERT_TRUE(st.closed());
+  double x0 = 1e9, x1 = -1e9, z0 = 1e9, z1 = -1e9;
+  for (const Vec3& p : m.positions)
+    if (p.y > st.max.y - 1e-3) x0 = std::min(x0, p.x), x1 = std::max(x1, p.x), z0 = std::min(z0, p.z), z1 = std::max(z1, p.z);
+  // The face is the block's 64 x 92 mm oval less its 1.5 mm rounded rim.
+  EXPECT_GT(x1 - x0, 50);
+  EXPECT_GT(z1 - z0, 75);
+}
+
 }  // namespace
 }  // namespace pinna
