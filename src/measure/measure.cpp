@@ -239,18 +239,15 @@ std::optional<Rise> bowlWall(const Profile& p, double from, double prominence, d
 
 // Where a profile that starts in the canal leaves it: past the samples at
 // the hole's level, the steep side of its rim, and the rest of the rim's
-// rise, all within kCanalRim of the hole: a floor raised around the canal
-// (a shallow cavum's) is the canal's rim, not a rise of its own. The steep
-// side is not followed further: a cavum's wall that climbs on steeply from
-// the rim into the crus of the helix would otherwise carry the walk over
-// the crus, and the next ridge up would be taken for it.
+// rise within kCanalRim of the hole: a floor raised around the canal (a
+// shallow cavum's) is the canal's rim, not a rise of its own.
 constexpr double kCanalRim = 2.5;  // mm
 double outOfCanal(const Profile& p, double holeLevel) {
   size_t i = 0;
   while (i < p.v.size() && p.v[i] < holeLevel + 0.5) ++i;
   const size_t edge = i, k = static_cast<size_t>(0.5 / Profile::kStep);
+  while (i + k < p.v.size() && p.v[i + k] - p.v[i] > 0.5) ++i;
   const size_t rim = edge + static_cast<size_t>(kCanalRim / Profile::kStep);
-  while (i + k < p.v.size() && i < rim && p.v[i + k] - p.v[i] > 0.5) ++i;
   while (i + 1 < p.v.size() && i < rim && p.v[i + 1] > p.v[i]) ++i;
   return p.pos(std::min(i, p.v.size() - 1));
 }

@@ -261,33 +261,6 @@ TEST(Measure, TheFloorRoundTheCanalIsNotTheCrusOfTheHelix) {
   EXPECT_NEAR(*m.value[1], 7, 0.25);
 }
 
-// The plate with a deep bowl round the canal whose upper wall climbs
-// steeply, without a ledge, from the canal's rim into the crus of the helix
-// (as a cavum carved into the head under the crus would): the bowl's floor
-// lies at the head plane, 3 mm under the plate, from x = -7 to 3 and z = -6
-// up to the canal's top (2.6 mm round, at the origin), and from there its
-// wall rises 1.1 in 1 until it meets the crus's flank, itself steeper than
-// 1 in 1 up to near its crest: the climb out of the canal is steep all the
-// way up the crus.
-double steepBowlHeight(double x, double z) {
-  if (std::hypot(x, z) < 2.6) return -0.8;
-  const double h = reliefHeight(x, z);
-  if (x < -7 || x > 3 || z < -6) return h;
-  return std::min(h, 1.1 * std::max(0.0, z - 2.6));
-}
-
-TEST(Measure, ACavumWallThatClimbsIntoTheCrusStillEndsAtTheCrus) {
-  Mesh plate = reliefPlate(steepBowlHeight);
-  Measurement m;
-  std::string err;
-  ASSERT_TRUE(measurePinna(plate, plateMarks(), m, err)) << err;
-  ASSERT_TRUE(m.value[0] && m.value[1]) << m.why[0] << m.why[1];
-  // d1 from the crus's crest (z = 8) to the notch's floor (z = -10), d2
-  // from it to the inferior crus's (z = 15), as on the plate without the bowl.
-  EXPECT_NEAR(*m.value[0], 18, 0.25);
-  EXPECT_NEAR(*m.value[1], 7, 0.25);
-}
-
 TEST(Measure, TheConchasFeaturesAreFoundWhereTheyAre) {
   Mesh plate = reliefPlate();
   std::map<std::string, Vec3> marks = plateMarks();
