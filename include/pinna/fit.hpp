@@ -30,7 +30,7 @@ struct FitOptions {
   int maxSteps = 12;        // preview builds
   int threads = 0;
   Quality quality = Quality::Preview;  // Final: then polish with final builds
-  int finalSteps = 4;       // final builds after the first, at most
+  int finalSteps = 6;       // final builds after the first, at most
   int polishSteps = 4;      // preview builds in each polish round, at most
 };
 

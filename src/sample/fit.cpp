@@ -323,6 +323,27 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
         // Bounded by the polish's tolerances: the final build's errors.
         const Eigen::VectorXd linear = bounded(-jacobian.fullPivLu().solve(r), true);
         if (linear.norm() > 0) steps.push_back(linear), previewOf.push_back(std::nullopt);
+        // And the param of the measure furthest out alone, by its own
+        // slope: near the end one measure is often all that is left out, and
+        // the joint steps, which move every param, can keep making the others
+        // worse by more than they gain on it. When it is the only one out,
+        // it is tried first.
+        Eigen::Index worst = 0;
+        int outside = 0;
+        for (Eigen::Index k = 0; k < n; ++k) {
+          if (std::abs(r[k]) > toleranceAt(k, true)) ++outside;
+          if (std::abs(r[k]) / toleranceAt(k, true) > std::abs(r[worst]) / toleranceAt(worst, true)) worst = k;
+        }
+        if (outside > 0) {
+          Eigen::VectorXd alone = Eigen::VectorXd::Zero(n);
+          alone[worst] = -r[worst] / jacobian(worst, worst);
+          alone = bounded(alone, true);
+          if (alone.norm() > 0) {
+            const std::ptrdiff_t at = outside == 1 ? 0 : static_cast<std::ptrdiff_t>(steps.size());
+            steps.insert(steps.begin() + at, alone);
+            previewOf.insert(previewOf.begin() + at, std::nullopt);
+          }
+        }
         bool better = false;
         for (size_t c = 0; c < steps.size() && !better; ++c)
           for (int half = 0; half < 2 && finals > 0 && !better; ++half) {
