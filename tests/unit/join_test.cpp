@@ -647,9 +647,32 @@ TEST(Build, TheHeadsBackFaceStaysFlatBehindTheFlattestEar) {
   double x0 = 1e9, x1 = -1e9, z0 = 1e9, z1 = -1e9;
   for (const Vec3& p : m.positions)
     if (p.y > st.max.y - 1e-3) x0 = std::min(x0, p.x), x1 = std::max(x1, p.x), z0 = std::min(z0, p.z), z1 = std::max(z1, p.z);
-  // The face is the block's 64 x 92 mm oval less its 1.5 mm rounded rim.
+  // The face is the block's 64 x 104 mm oval less its 1.5 mm rounded rim.
   EXPECT_GT(x1 - x0, 50);
   EXPECT_GT(z1 - z0, 75);
+}
+
+// The block of head reaches round the tallest, most upright ears: CIPIC's
+// tallest pinna (79.55 mm) turned as upright as any (5.94 degrees), and a
+// 75 mm one as upright with its tallest fossa (22.4 mm: the upper ear
+// stretched, 79 mm tall built without the fit). Every point of the pinna
+// standing more than 1 mm out of the head lies within the block's oval
+// less 3 mm (its 1.5 mm rounded rim and as much again). The block was 92
+// mm tall, from 41 mm below the canal to 51 above: the first ear's helix
+// stood 2.1 mm above its top, the second's 5.7 mm.
+TEST(Build, TheTallestUprightEarStandsWithinTheBlockOfHead) {
+  const std::vector<std::vector<Define>> ears = {
+      {{"d5", "79.55mm"}, {"theta1", "5.94deg"}},
+      {{"d5", "75mm"}, {"d4", "22.4mm"}, {"theta1", "6deg"}}};
+  for (const std::vector<Define>& asked : ears) {
+    SCOPED_TRACE(asked[0].value + " " + asked.back().value);
+    Mesh m = test::buildModel("ear.ear", Quality::Preview, asked);
+    ASSERT_FALSE(m.positions.empty());
+    double worst = 0;
+    for (const Vec3& p : m.positions)
+      if (p.y < -1) worst = std::max(worst, std::pow((p.x + 8) / 29, 2) + std::pow((p.z - 9) / 49, 2));
+    EXPECT_LT(worst, 1.0);
+  }
 }
 
 }  // namespace
