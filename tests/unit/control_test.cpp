@@ -55,6 +55,7 @@ const std::vector<Target>& targets() {
       {"tall_cymba", {{"d2", 8.5}}},
       {"shorter_fossa", {{"d4", 11}}, {"d3", "d7"}},
       {"tall_fossa", {{"d4", 16.5}}, {"d7"}},
+      {"tallest_fossa", {{"d4", 22.4}}, {"d5"}},  // CIPIC's largest: the upper ear stretches, and the ear grows with it
       {"narrow_notch", {{"d7", 4.2}}},
       {"narrowest_notch", {{"d7", 2.7}}},  // CIPIC's smallest
       {"wide_notch", {{"d7", 7}}},
