@@ -327,7 +327,8 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
         // slope: near the end one measure is often all that is left out, and
         // the joint steps, which move every param, can keep making the others
         // worse by more than they gain on it. When it is the only one out,
-        // it is tried first.
+        // it is tried first. Bounded like any step: a param at the edge of
+        // its range is held there and the others are solved again.
         Eigen::Index worst = 0;
         int outside = 0;
         for (Eigen::Index k = 0; k < n; ++k) {
