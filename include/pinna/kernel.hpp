@@ -59,7 +59,9 @@ using SeamSegment = std::array<Vec3, 2>;
 /// joins take skips the rounding, which evaluates every new vertex exactly);
 /// without `seamPoints`, `seam` is left as it is (`touched` is told all the
 /// same). Either way the exact result, and so every later join and the
-/// rounding at the end, is the same.
+/// rounding at the end, is the same. A union is filled: a hollow its inputs
+/// enclose between them (an inward-facing closed shell) is removed, and its
+/// volume told in `hollows`.
 struct ExactSolid;  // opaque: CGAL's types stay in src/kernel/
 struct JoinWants {
   bool rounded = true;
@@ -70,6 +72,7 @@ struct JoinResult {
   size_t failed = 0;
   std::string error;
   std::shared_ptr<const ExactSolid> exact;  // the result before rounding
+  std::vector<double> hollows;  // mm^3: each hollow a union enclosed and filled
 };
 bool joinSolids(bool difference, const std::vector<const Mesh*>& inputs, Mesh& out, std::vector<SeamSegment>& seam,
                 JoinResult& result, const std::vector<bool>& checked = {},

@@ -381,6 +381,16 @@ class Builder {
         return false;
       }
     }
+    if (!jr.hollows.empty()) {
+      double v = 0;
+      for (double h : jr.hollows) v += h;
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "%s of %.2f mm^3", jr.hollows.size() == 1 ? "a hollow" : "hollows", v);
+      Diagnostic d{Diagnostic::Severity::Note, s.range,
+                   std::string("the parts joined here enclose ") + buf + " between them; it is filled, so the join is solid",
+                   {}, s.trace};
+      diags_.add(d);
+    }
     acc.joined = true;
     acc.exact = std::move(jr.exact);
     // Creases: the inputs' (by position: those the join left whole still

@@ -288,6 +288,40 @@ bool joinSolids(bool difference, const std::vector<const Mesh*>& inputs, Mesh& o
     m.remove_property_map(fcc);
     return n;
   };
+  // A union of solids is solid inside: a shell the inputs enclose between
+  // them without filling (a closed component facing inward, of negative
+  // volume) is a hollow no one can reach, and it is filled by removing that
+  // shell. Counted by doubles: a hollow's volume, not its sign at a tie,
+  // is what matters, and one of zero volume is left alone.
+  auto fillHollows = [&](SM& m) {
+    auto fcc = m.add_property_map<Face, std::size_t>("f:cc", 0).first;
+    std::size_t n = PMP::connected_components(m, fcc);
+    if (n > 1) {
+      std::vector<double> volume(n, 0.0);
+      for (Face f : m.faces()) {
+        std::array<Vec3, 3> c;
+        int k = 0;
+        for (auto v : CGAL::vertices_around_face(m.halfedge(f), m)) {
+          const auto& p = m.point(v);
+          c[static_cast<size_t>(k++)] = Vec3(kernel::toDouble(p.x()), kernel::toDouble(p.y()), kernel::toDouble(p.z()));
+        }
+        volume[fcc[f]] += glm::dot(c[0], glm::cross(c[1], c[2])) / 6.0;
+      }
+      std::vector<std::size_t> hollow;
+      for (std::size_t c = 0; c < n; ++c)
+        if (volume[c] < 0) {
+          hollow.push_back(c);
+          result.hollows.push_back(-volume[c]);
+        }
+      if (!hollow.empty()) {
+        PMP::remove_connected_components(m, hollow, fcc);
+        m.collect_garbage();
+        n -= hollow.size();
+      }
+    }
+    m.remove_property_map(fcc);
+    return n;
+  };
   std::size_t comps = countComponents(acc);
   for (size_t i = 1; i < inputs.size(); ++i) {
     result.failed = i;
@@ -327,6 +361,7 @@ bool joinSolids(bool difference, const std::vector<const Mesh*>& inputs, Mesh& o
                      " is not a manifold surface (the solids touch along a line or at a point)";
       return false;
     }
+    std::size_t now = difference ? countComponents(mo) : fillHollows(mo);
     bool met = false;
     for (SM::Edge_index e : mo.edges()) {
       if (!seamMap[e]) continue;
@@ -338,7 +373,6 @@ bool joinSolids(bool difference, const std::vector<const Mesh*>& inputs, Mesh& o
                       Vec3(kernel::toDouble(q.x()), kernel::toDouble(q.y()), kernel::toDouble(q.z()))});
     }
     mo.remove_property_map(seamMap);
-    std::size_t now = countComponents(mo);
     result.touched[i] = met;
     result.separate[i] = now > comps;
     comps = now;

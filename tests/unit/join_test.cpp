@@ -243,6 +243,60 @@ TEST(Build, AnEarWhoseRoundedJoinWouldCrossItselfBuilds) {
   EXPECT_FALSE(selfIntersects(m));
 }
 
+TEST(Join, AUnionIsFilledWhereItsPartsEncloseAHollow) {
+  // Six walls round the cube [2, 8]^3, overlapping each other and never
+  // sharing a plane: their union encloses that cube, which no input fills.
+  std::vector<Mesh> walls = {box(Vec3(0, 0, 0), Vec3(10, 10, 2)),     box(Vec3(0, 0, 8), Vec3(10, 10, 10)),
+                             box(Vec3(-1, -1, 1), Vec3(2, 11, 9)),    box(Vec3(8, -1, 1), Vec3(11, 11, 9)),
+                             box(Vec3(1, -0.5, 1.5), Vec3(9, 2, 8.5)), box(Vec3(1, 8, 1.5), Vec3(9, 10.5, 8.5))};
+  std::vector<const Mesh*> in;
+  for (const Mesh& w : walls) in.push_back(&w);
+  Mesh out;
+  std::vector<SeamSegment> seam;
+  JoinResult r;
+  ASSERT_TRUE(joinSolids(false, in, out, seam, r)) << r.error;
+  ASSERT_EQ(r.hollows.size(), 1u);
+  EXPECT_NEAR(r.hollows[0], 216, 1e-9);
+  MeshStats st = meshStats(out);
+  EXPECT_TRUE(st.closed());
+  EXPECT_TRUE(st.manifold());
+  EXPECT_EQ(st.components, 1u);
+  EXPECT_GT(st.volume, 0);
+  // Every vertex left is on the outside: none of the cube's remains.
+  for (const Vec3& p : out.positions)
+    EXPECT_FALSE(p.x > 1.99 && p.x < 8.01 && p.y > 1.99 && p.y < 8.01 && p.z > 1.99 && p.z < 8.01)
+        << p.x << " " << p.y << " " << p.z;
+  // The same walls but one, and the union is open to the cube: nothing filled.
+  in.pop_back();
+  ASSERT_TRUE(joinSolids(false, in, out, seam, r)) << r.error;
+  EXPECT_TRUE(r.hollows.empty());
+  // A difference keeps the hollow it is asked for.
+  Mesh outer = box(Vec3(0, 0, 0), Vec3(10, 10, 10)), inner = box(Vec3(2, 2, 2), Vec3(8, 8, 8));
+  ASSERT_TRUE(joinSolids(true, {&outer, &inner}, out, seam, r)) << r.error;
+  EXPECT_TRUE(r.hollows.empty());
+  st = meshStats(out);
+  EXPECT_EQ(st.components, 2u);
+  EXPECT_NEAR(st.volume, 1000 - 216, 1e-9);
+}
+
+TEST(Build, AnEarWhoseBackEnclosesAHollowAtTheHeadIsOneSolid) {
+  // CIPIC subject 65's right ear as fitted, its measures set as plain
+  // params: where the back of its helix meets the block of head the union
+  // enclosed a closed hollow (40 mm^3), a second, inward-facing shell
+  // inside the ear. It is filled, and the build says so.
+  Diagnostics d;
+  Mesh m = test::buildModel("ear.ear", Quality::Preview,
+                            {{"d1", "20.684907mm"}, {"d2", "6.241421mm"}, {"d3", "9.107708mm"}, {"d4", "16.637688mm"},
+                             {"d5", "63.740596mm"}, {"d6", "27.613426mm"}, {"d7", "2.150757mm"}, {"d8", "9.665629mm"},
+                             {"theta1", "23.032990deg"}, {"theta2", "14.774106deg"}},
+                            &d);
+  MeshStats st = meshStats(m);
+  EXPECT_TRUE(st.closed());
+  EXPECT_TRUE(st.manifold());
+  EXPECT_EQ(st.components, 1u);
+  EXPECT_NE(d.formatBrief().find("note: the parts joined here enclose a hollow"), std::string::npos) << d.formatBrief();
+}
+
 TEST(Join, DifferenceCutsAwayTheSecondSolid) {
   // A rod of radius 4 cut by a thicker cross bar of radius 5: the rod falls in
   // two. The part removed is the rod within the bar, integrated numerically.

@@ -86,9 +86,11 @@ section s {
 
 /// A shipped model (a path under models/) built through the library, with
 /// `defines` set: its one exported mesh, or an empty one when it did not
-/// build.
-inline Mesh buildModel(const std::string& name, Quality q = Quality::Final, const std::vector<Define>& defines = {}) {
-  Diagnostics d;
+/// build. What the build said is left in `said` when one is given.
+inline Mesh buildModel(const std::string& name, Quality q = Quality::Final, const std::vector<Define>& defines = {},
+                       Diagnostics* said = nullptr) {
+  Diagnostics own;
+  Diagnostics& d = said ? *said : own;
   EvalOptions eo;
   eo.defines = defines;
   Scene s = evaluateFile(std::string(PINNA_SOURCE_DIR) + "/models/" + name, eo, d);
