@@ -55,9 +55,11 @@ const std::vector<Target>& targets() {
       {"tall_cavum", {{"d1", 21}}, {"d7"}},
       {"short_cymba", {{"d2", 5.5}}},
       {"tall_cymba", {{"d2", 8.5}}},
-      {"shorter_fossa", {{"d4", 11}}, {"d3", "d7"}},
+      {"shorter_fossa", {{"d4", 11}}, {"d2", "d3", "d7"}},  // the crus of the helix at the top of its travel
       {"tall_fossa", {{"d4", 16.5}}, {"d7"}},
-      {"tallest_fossa", {{"d4", 22.4}}, {"d5"}},  // CIPIC's largest: the upper ear stretches, and the ear grows with it
+      // CIPIC's largest: the upper ear stretches, and the ear grows with it;
+      // the crura at the bottom of their travel, d2 grows too.
+      {"tallest_fossa", {{"d4", 22.4}}, {"d2", "d5"}},
       {"narrow_notch", {{"d7", 4.2}}},
       {"narrowest_notch", {{"d7", 2.7}}},  // CIPIC's smallest
       {"wide_notch", {{"d7", 7}}},
@@ -68,7 +70,7 @@ const std::vector<Target>& targets() {
       {"concha_heights", {{"d1", 17.5}, {"d2", 7.2}, {"d4", 14}}},
       {"large_pose", {{"d5", 67}, {"d6", 31}, {"theta1", 20}, {"theta2", 30}}},
       {"small_ear_tall_cavum", {{"d5", 61}, {"d1", 20}}, {"d7"}},
-      {"tall_cavum_and_fossa", {{"d1", 20}, {"d4", 16}}},
+      {"tall_cavum_and_fossa", {{"d1", 20}, {"d4", 16}}, {"d7"}},  // the incisure lower, as small_ear_tall_cavum
       {"shallow_concha", {{"d8", 5.5}}, {"d3"}},
       {"shallowest_concha", {{"d8", 3.65}}, {"d3", "d7"}},  // CIPIC's smallest
       {"deep_concha", {{"d8", 12}}},
@@ -134,6 +136,20 @@ TEST(Control, TheIncisuresDefaultIsTheDefaultEarsLipShift) {
   ASSERT_TRUE(p.count("lip_shift") && p.count("lip_default"));
   EXPECT_NEAR(p.at("lip_shift"), p.at("lip_default"), 1e-9);
   EXPECT_GT(std::abs(paramsWith({{"d1", "17mm"}}).at("lip_shift") - p.at("lip_default")), 1.0);
+}
+
+// The default ear is the ear asked for at the CIPIC means: built as it is,
+// without a fit, it measures its ten params within the control tolerance.
+TEST(Control, TheDefaultEarMeasuresItsParams) {
+  if (test::kSanitized) GTEST_SKIP() << "a final build takes minutes under the sanitizers";
+  const nlohmann::json& own = defaultMeasures();
+  const std::map<std::string, double> params = paramsWith({});
+  for (const char* name : kMeasureNames) {
+    SCOPED_TRACE(name);
+    ASSERT_TRUE(own.contains(name) && own[name].is_number()) << own.dump();
+    ASSERT_TRUE(params.count(name)) << "ear.ear has no param " << name;
+    EXPECT_NEAR(own[name].get<double>(), params.at(name), band(name, params.at(name), 0.03, 2.0));
+  }
 }
 
 TEST_P(Control, TheBuiltEarMeasuresAsAsked) {
