@@ -384,11 +384,11 @@ class Builder {
     if (!jr.hollows.empty()) {
       double v = 0;
       for (double h : jr.hollows) v += h;
-      char buf[96];
-      std::snprintf(buf, sizeof buf, "%s of %.2f mm^3", jr.hollows.size() == 1 ? "a hollow" : "hollows", v);
-      Diagnostic d{Diagnostic::Severity::Note, s.range,
-                   std::string("the parts joined here enclose ") + buf + " between them; it is filled, so the join is solid",
-                   {}, s.trace};
+      const bool one = jr.hollows.size() == 1;
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "the parts joined here enclose %s of %.2f mm^3 between them; %s filled, so the join is solid",
+                    one ? "a hollow" : "hollows", v, one ? "it is" : "they are");
+      Diagnostic d{Diagnostic::Severity::Note, s.range, buf, {}, s.trace};
       diags_.add(d);
     }
     acc.joined = true;

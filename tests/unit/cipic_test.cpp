@@ -17,8 +17,6 @@
 #include <vector>
 
 #include "../support/process.hpp"
-#include "pinna/export.hpp"
-#include "pinna/mesh.hpp"
 #include "pinna/population.hpp"
 #include "test_util.hpp"
 
@@ -101,18 +99,8 @@ TEST_P(CipicSubject, TheBuiltEarMeasuresAsTheSubject) {
   test::ChildResult built = test::runChild(args, {}, 900);
   if (built.status != 0) std::printf("cipic: %s build failed\n", e.name.c_str());
   ASSERT_EQ(built.status, 0) << built.err;
-  // One solid, read back from the file: closed, manifold, and no second
-  // shell (such as a hollow inside it).
-  {
-    Mesh read;
-    std::string why;
-    ASSERT_TRUE(readGltf(glb, read, why)) << why;
-    MeshStats st = meshStats(read);
-    EXPECT_TRUE(st.closed());
-    EXPECT_TRUE(st.manifold());
-    EXPECT_EQ(st.components, 1u);
-    EXPECT_GT(st.volume, 0);
-  }
+  // One solid, read back from the file (no second shell, such as a hollow inside it).
+  test::expectOneSolidFile(glb);
   test::ChildResult measured = test::runChild({"measure", glb, "--json"});
   ASSERT_EQ(measured.status, 0) << measured.err;
   nlohmann::json m = nlohmann::json::parse(measured.out);

@@ -14,6 +14,7 @@
 
 #include "pinna/build.hpp"
 #include "pinna/eval.hpp"
+#include "pinna/export.hpp"
 #include "pinna/grammar.hpp"
 #include "pinna/population.hpp"
 
@@ -83,6 +84,19 @@ section s {
   curve (-1, -1), (1, -1), (1, 0)
 }
 )";
+
+/// Reads a written .glb or .gltf back and expects one solid: closed,
+/// manifold, one component, positive volume.
+inline void expectOneSolidFile(const std::string& path) {
+  Mesh read;
+  std::string why;
+  ASSERT_TRUE(readGltf(path, read, why)) << why;
+  MeshStats st = meshStats(read);
+  EXPECT_TRUE(st.closed()) << path;
+  EXPECT_TRUE(st.manifold()) << path;
+  EXPECT_EQ(st.components, 1u) << path;
+  EXPECT_GT(st.volume, 0) << path;
+}
 
 /// A shipped model (a path under models/) built through the library, with
 /// `defines` set: its one exported mesh, or an empty one when it did not
