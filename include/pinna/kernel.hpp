@@ -61,7 +61,8 @@ using SeamSegment = std::array<Vec3, 2>;
 /// same). Either way the exact result, and so every later join and the
 /// rounding at the end, is the same. A union is filled: a hollow its inputs
 /// enclose between them (an inward-facing closed shell) is removed, and its
-/// volume told in `hollows`.
+/// volume told in `hollows`; a hollow an input already has (a difference
+/// keeps those it cuts) is kept, also where the other input reaches into it.
 struct ExactSolid;  // opaque: CGAL's types stay in src/kernel/
 struct JoinWants {
   bool rounded = true;

@@ -131,21 +131,41 @@ SolidProblem checkSolid(const Mesh& mesh) {
 
 namespace {
 
-// Carries each face's part through corefinement: split faces keep the part
-// of the face they split, copied faces that of their source. CGAL copies the
-// visitor, so the state lives behind a pointer.
+// Carries each face's part through corefinement, and whether it lies on a
+// hollow an input already had: split faces keep those of the face they
+// split, copied faces those of their source. CGAL copies the visitor, so the
+// state lives behind a pointer.
 template <typename SM>
 struct PartVisitor : CGAL::Polygon_mesh_processing::Corefinement::Default_visitor<SM> {
   using Face = typename SM::Face_index;
   using PartMap = typename SM::template Property_map<Face, int32_t>;
+  using FlagMap = typename SM::template Property_map<Face, bool>;
+  struct Maps {
+    PartMap part;
+    FlagMap ownHollow;
+  };
   struct State {
-    std::map<const SM*, PartMap> maps;
+    std::map<const SM*, Maps> maps;
     int32_t splitting = 0;
+    bool splittingHollow = false;
   };
   std::shared_ptr<State> st = std::make_shared<State>();
-  void before_subface_creations(Face f, SM& tm) { st->splitting = st->maps.at(&tm)[f]; }
-  void after_subface_created(Face f, SM& tm) { st->maps.at(&tm)[f] = st->splitting; }
-  void after_face_copy(Face src, const SM& tsrc, Face dst, SM& tdst) { st->maps.at(&tdst)[dst] = st->maps.at(&tsrc)[src]; }
+  void before_subface_creations(Face f, SM& tm) {
+    const Maps& m = st->maps.at(&tm);
+    st->splitting = m.part[f];
+    st->splittingHollow = m.ownHollow[f];
+  }
+  void after_subface_created(Face f, SM& tm) {
+    Maps& m = st->maps.at(&tm);
+    m.part[f] = st->splitting;
+    m.ownHollow[f] = st->splittingHollow;
+  }
+  void after_face_copy(Face src, const SM& tsrc, Face dst, SM& tdst) {
+    const Maps& from = st->maps.at(&tsrc);
+    Maps& to = st->maps.at(&tdst);
+    to.part[dst] = from.part[src];
+    to.ownHollow[dst] = from.ownHollow[src];
+  }
 };
 
 }  // namespace
@@ -288,36 +308,57 @@ bool joinSolids(bool difference, const std::vector<const Mesh*>& inputs, Mesh& o
     m.remove_property_map(fcc);
     return n;
   };
-  // A union of solids is solid inside: a shell the inputs enclose between
-  // them without filling (a closed component facing inward, of negative
-  // volume) is a hollow no one can reach, and it is filled by removing that
-  // shell. Counted by doubles: a hollow's volume, not its sign at a tie,
-  // is what matters, and one of zero volume is left alone.
-  auto fillHollows = [&](SM& m) {
-    auto fcc = m.add_property_map<Face, std::size_t>("f:cc", 0).first;
+  // The volume of each connected component of `m` (negative for a closed
+  // shell facing inward: a hollow), in doubles: a hollow's volume, not its
+  // sign at a tie, is what matters, and one of zero volume is left alone.
+  auto componentVolumes = [](SM& m, SM::Property_map<Face, std::size_t> fcc) {
     std::size_t n = PMP::connected_components(m, fcc);
-    if (n > 1) {
-      std::vector<double> volume(n, 0.0);
-      for (Face f : m.faces()) {
-        std::array<Vec3, 3> c;
-        int k = 0;
-        for (auto v : CGAL::vertices_around_face(m.halfedge(f), m)) {
-          const auto& p = m.point(v);
-          c[static_cast<size_t>(k++)] = Vec3(kernel::toDouble(p.x()), kernel::toDouble(p.y()), kernel::toDouble(p.z()));
-        }
-        volume[fcc[f]] += glm::dot(c[0], glm::cross(c[1], c[2])) / 6.0;
+    std::vector<double> volume(n, 0.0);
+    if (n < 2) return volume;  // one component: the solid itself
+    for (Face f : m.faces()) {
+      std::array<Vec3, 3> c;
+      int k = 0;
+      for (auto v : CGAL::vertices_around_face(m.halfedge(f), m)) {
+        const auto& p = m.point(v);
+        c[static_cast<size_t>(k++)] = Vec3(kernel::toDouble(p.x()), kernel::toDouble(p.y()), kernel::toDouble(p.z()));
       }
-      std::vector<std::size_t> hollow;
-      for (std::size_t c = 0; c < n; ++c)
-        if (volume[c] < 0) {
-          hollow.push_back(c);
-          result.hollows.push_back(-volume[c]);
-        }
-      if (!hollow.empty()) {
-        PMP::remove_connected_components(m, hollow, fcc);
-        m.collect_garbage();
-        n -= hollow.size();
+      volume[fcc[f]] += glm::dot(c[0], glm::cross(c[1], c[2])) / 6.0;
+    }
+    return volume;
+  };
+  // Marks the faces of `m`'s own hollows (as a difference cuts them), so the
+  // union that takes `m` keeps them; with `look` false, none.
+  auto markOwnHollows = [&](SM& m, bool look) {
+    auto own = m.add_property_map<Face, bool>("f:ownHollow", false).first;
+    if (!look) return own;
+    auto fcc = m.add_property_map<Face, std::size_t>("f:cc", 0).first;
+    std::vector<double> volume = componentVolumes(m, fcc);
+    for (Face f : m.faces()) own[f] = volume.size() > 1 && volume[fcc[f]] < 0;
+    m.remove_property_map(fcc);
+    return own;
+  };
+  // A union of solids is solid inside: a shell the two inputs enclose
+  // between them without filling (a closed component facing inward) is a
+  // hollow no one can reach, and it is filled by removing that shell. A
+  // hollow an input already had is kept, even where the other input reaches
+  // into it: it was asked for.
+  auto fillHollows = [&](SM& m, SM::Property_map<Face, bool> own) {
+    auto fcc = m.add_property_map<Face, std::size_t>("f:cc", 0).first;
+    std::vector<double> volume = componentVolumes(m, fcc);
+    std::size_t n = volume.size();
+    std::vector<bool> kept(n, false);
+    for (Face f : m.faces())
+      if (own[f]) kept[fcc[f]] = true;
+    std::vector<std::size_t> hollow;
+    for (std::size_t c = 0; c < n && n > 1; ++c)
+      if (volume[c] < 0 && !kept[c]) {
+        hollow.push_back(c);
+        result.hollows.push_back(-volume[c]);
       }
+    if (!hollow.empty()) {
+      PMP::remove_connected_components(m, hollow, fcc);
+      m.collect_garbage();
+      n -= hollow.size();
     }
     m.remove_property_map(fcc);
     return n;
@@ -333,9 +374,11 @@ bool joinSolids(bool difference, const std::vector<const Mesh*>& inputs, Mesh& o
     auto pn = next.property_map<Face, int32_t>("f:part").first;
     for (Face f : next.faces()) pn[f] += static_cast<int32_t>(names.size());
     PartVisitor<SM> vis;
-    vis.st->maps[&acc] = acc.property_map<Face, int32_t>("f:part").first;
-    vis.st->maps[&next] = pn;
-    vis.st->maps[&mo] = mo.add_property_map<Face, int32_t>("f:part", 0).first;
+    vis.st->maps[&acc] = {acc.property_map<Face, int32_t>("f:part").first,
+                           markOwnHollows(acc, !difference && comps > 1)};
+    vis.st->maps[&next] = {pn, markOwnHollows(next, !difference)};
+    auto moOwn = mo.add_property_map<Face, bool>("f:ownHollow", false).first;
+    vis.st->maps[&mo] = {mo.add_property_map<Face, int32_t>("f:part", 0).first, moOwn};
     auto seamMap = mo.add_property_map<SM::Edge_index, bool>("e:seam", false).first;
     // CGAL's look for crossings near the intersection costs as much as the
     // corefinement itself: ask for it only in a mesh that holds an input not
@@ -361,7 +404,8 @@ bool joinSolids(bool difference, const std::vector<const Mesh*>& inputs, Mesh& o
                      " is not a manifold surface (the solids touch along a line or at a point)";
       return false;
     }
-    std::size_t now = difference ? countComponents(mo) : fillHollows(mo);
+    std::size_t now = difference ? countComponents(mo) : fillHollows(mo, moOwn);
+    mo.remove_property_map(moOwn);
     bool met = false;
     for (SM::Edge_index e : mo.edges()) {
       if (!seamMap[e]) continue;

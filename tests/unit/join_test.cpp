@@ -277,6 +277,20 @@ TEST(Join, AUnionIsFilledWhereItsPartsEncloseAHollow) {
   st = meshStats(out);
   EXPECT_EQ(st.components, 2u);
   EXPECT_NEAR(st.volume, 1000 - 216, 1e-9);
+  // And a union that takes it keeps it: beside another solid, and where a
+  // solid reaches through the wall into it.
+  const Mesh cut = out;
+  Mesh apart = box(Vec3(20, 0, 0), Vec3(21, 1, 1)), through = box(Vec3(1, 4, 4), Vec3(3, 6, 6));
+  ASSERT_TRUE(joinSolids(false, {&cut, &apart}, out, seam, r)) << r.error;
+  EXPECT_TRUE(r.hollows.empty());
+  st = meshStats(out);
+  EXPECT_EQ(st.components, 3u);
+  EXPECT_NEAR(st.volume, 1000 - 216 + 1, 1e-9);
+  ASSERT_TRUE(joinSolids(false, {&through, &cut}, out, seam, r)) << r.error;
+  EXPECT_TRUE(r.hollows.empty());
+  st = meshStats(out);
+  EXPECT_EQ(st.components, 2u);
+  EXPECT_NEAR(st.volume, 1000 - 216 + 4, 1e-9);
 }
 
 TEST(Build, AnEarWhoseBackEnclosesAHollowAtTheHeadIsOneSolid) {
