@@ -27,6 +27,10 @@ struct FitOptions {
   double angleTolerance = 0.25;    // degrees, for theta1 and theta2
   double finalLengthTolerance = 0.015;  // the same, for the final builds' polish
   double finalAngleTolerance = 0.5;
+  // Where an error starts to count linearly, not by its square, in how a
+  // step is judged: relative for lengths, degrees for angles.
+  double kneeLength = 0.03;
+  double kneeAngle = 2.0;
   int maxSteps = 12;        // preview builds
   int threads = 0;
   Quality quality = Quality::Preview;  // Final: then polish with final builds
@@ -52,6 +56,12 @@ struct FitResult {
   Diagnostics diags = Diagnostics();
   BuildTimings timings;
 };
+
+/// One measure's share of how far a build is from the targets, as the fit
+/// judges a step: its error in `tolerance`s, squared up to `knee` (an
+/// error, in the same unit as `error`) and growing linearly beyond, with no
+/// jump in value or slope at the knee.
+double meritTerm(double error, double tolerance, double knee);
 
 /// The targets a run asks for: the measure params of `script` that `defines`
 /// override, with their values (mm, degrees). Empty when there are none.

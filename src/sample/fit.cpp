@@ -29,6 +29,11 @@ std::map<int, double> measureTargets(const Scene& scene) {
   return t;
 }
 
+double meritTerm(double error, double tolerance, double knee) {
+  const double e = std::abs(error) / tolerance, k = knee / tolerance;
+  return e <= k ? e * e : k * (2 * e - k);
+}
+
 bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::map<int, double>& targets,
                    const FitOptions& opts, FitResult& out, Diagnostics& diags) {
   out = FitResult{};
@@ -146,9 +151,18 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
       if (std::abs(res[k]) > toleranceAt(k, polishing)) return false;
     return true;
   };
+  // An error counts by its square up to the knee (the table's tolerance)
+  // and linearly beyond, so a measure far out that the ear cannot reach (a
+  // feature at the end of its travel) does not outweigh the rest: coming
+  // one tolerance closer from far out gains twice the knee, not twice its
+  // error, and cannot pay for moving the others far away.
   auto meritAt = [&](const Eigen::VectorXd& res, bool polishing) {
     double sum = 0;
-    for (Eigen::Index k = 0; k < n; ++k) sum += std::pow(res[k] / toleranceAt(k, polishing), 2);
+    for (Eigen::Index k = 0; k < n; ++k) {
+      const int i = fit[static_cast<size_t>(k)];
+      sum += meritTerm(res[k], toleranceAt(k, polishing),
+                       i >= 8 ? opts.kneeAngle : opts.kneeLength * std::abs(targets.at(i)));
+    }
     return sum;
   };
   auto close = [&](const Eigen::VectorXd& res) { return within(res, quality == Quality::Final); };

@@ -562,6 +562,22 @@ TEST(Fit, AStepThatCarriesAMeasureNotAskedForAwayIsRefused) {
   EXPECT_FALSE(r.converged);
 }
 
+TEST(Fit, AnErrorPastTheKneeCountsLinearly) {
+  // Within the knee (3 mm here, each tolerance 1 mm) the square of the error
+  // in tolerances; beyond it each further tolerance adds twice the knee, so
+  // a measure 20 mm out gains 6, not 39, by coming 1 mm closer, and cannot
+  // pay for another measure's 6 mm (36) with it.
+  EXPECT_DOUBLE_EQ(meritTerm(0.5, 1, 3), 0.25);
+  EXPECT_DOUBLE_EQ(meritTerm(-2, 1, 3), 4);
+  EXPECT_DOUBLE_EQ(meritTerm(3, 1, 3), 9);
+  EXPECT_DOUBLE_EQ(meritTerm(4, 1, 3), 15);
+  EXPECT_DOUBLE_EQ(meritTerm(20, 1, 3) - meritTerm(19, 1, 3), 6);
+  EXPECT_NEAR(meritTerm(3 + 1e-9, 1, 3) - meritTerm(3 - 1e-9, 1, 3), 2e-9 * 6, 1e-12);  // no kink
+  // In other units: a 0.2 mm tolerance and a 1.2 mm knee (0.5% and 3% of 40 mm).
+  EXPECT_NEAR(meritTerm(0.4, 0.2, 1.2), 4, 1e-9);
+  EXPECT_NEAR(meritTerm(2.4, 0.2, 1.2), 6 * (2 * 12 - 6), 1e-9);
+}
+
 TEST(Fit, TheFinalPolishAimsThePreviewPastWhatSmoothingTakesOff) {
   // A disc d5 across and 4 mm thick, its rim a polygon of 12 sides,
   // smoothed at final quality: subdivision draws the corners in toward the
