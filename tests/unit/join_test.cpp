@@ -277,9 +277,20 @@ TEST(Join, AUnionIsFilledWhereItsPartsEncloseAHollow) {
   st = meshStats(out);
   EXPECT_EQ(st.components, 2u);
   EXPECT_NEAR(st.volume, 1000 - 216, 1e-9);
-  // And a union that takes it keeps it: beside another solid, and where a
-  // solid reaches through the wall into it.
-  const Mesh cut = out;
+}
+
+TEST(Join, AUnionKeepsTheHollowsItsInputsHave) {
+  // A box with a hollow cut in it (a difference keeps it), then joined: a
+  // union keeps that hollow, beside another solid and where a solid reaches
+  // through the wall into it.
+  Mesh outer = box(Vec3(0, 0, 0), Vec3(10, 10, 10)), inner = box(Vec3(2, 2, 2), Vec3(8, 8, 8));
+  Mesh cut;
+  std::vector<SeamSegment> seam;
+  JoinResult r;
+  ASSERT_TRUE(joinSolids(true, {&outer, &inner}, cut, seam, r)) << r.error;
+  ASSERT_EQ(meshStats(cut).components, 2u);
+  Mesh out;
+  MeshStats st;
   Mesh apart = box(Vec3(20, 0, 0), Vec3(21, 1, 1)), through = box(Vec3(1, 4, 4), Vec3(3, 6, 6));
   ASSERT_TRUE(joinSolids(false, {&cut, &apart}, out, seam, r)) << r.error;
   EXPECT_TRUE(r.hollows.empty());
