@@ -35,9 +35,9 @@ struct Target {
 // Single measures from low to high in their CIPIC range, and mixes of them:
 // targets the default ear reaches. What it cannot reach (d2 below about
 // 5.3 mm; d4 below 9 mm, not tried; d7 above about 7 mm, where the
-// antihelix crimps near its foot; d3 far from 3.5 mm + 0.4 * d6, where a final build's blend
-// folds, the fit stalls or the feature's travel ends: at d6 33 mm it stops
-// at 17.34) is listed in the README, not hidden here.
+// antihelix crimps near its foot; d3 above about 0.58 of d6, where the
+// cavum's shift and the front's pull both end) is listed in the README, not
+// hidden here.
 const std::vector<Target>& targets() {
   static const std::vector<Target> t = {
       {"tall_wide_tilted", {{"d5", 70}, {"d6", 33}, {"theta1", 30}}, {"d1", "d2", "d4"}},
@@ -63,7 +63,11 @@ const std::vector<Target>& targets() {
       {"wide_notch", {{"d7", 7}}},
       {"narrow_cavum", {{"d3", 13}}, {"d7"}},  // the notch widens 10% as the cavum's back comes forward
       {"wide_cavum", {{"d3", 16}}},
-      {"wide_ear_wide_cavum", {{"d6", 33}, {"d3", 17.5}}},  // d3 near its ceiling there
+      // A cavum wider than the lower back's shift makes it (past about 0.54
+      // of d6): the upper ear's front is drawn back.
+      {"wider_cavum", {{"d3", 17}}},
+      {"narrow_ear_wide_cavum", {{"d6", 27}, {"d3", 15.5}}},
+      {"wide_ear_wide_cavum", {{"d6", 33}, {"d3", 19.5}}, {"d7"}},  // d3 near its ceiling there, 0.59 of d6
       {"small_ear", {{"d5", 60}, {"d6", 27}, {"theta2", 24}}},
       {"concha_heights", {{"d1", 17.5}, {"d2", 7.2}, {"d4", 14}}},
       {"large_pose", {{"d5", 67}, {"d6", 31}, {"theta1", 20}, {"theta2", 30}}},
@@ -134,6 +138,29 @@ TEST(Control, TheIncisuresDefaultIsTheDefaultEarsLipShift) {
   ASSERT_TRUE(p.count("lip_shift") && p.count("lip_default"));
   EXPECT_NEAR(p.at("lip_shift"), p.at("lip_default"), 1e-9);
   EXPECT_GT(std::abs(paramsWith({{"d1", "17mm"}}).at("lip_shift") - p.at("lip_default")), 1.0);
+}
+
+// A cavum wider than the lower back's shift can make it draws the upper
+// ear's front back instead: not at all while the shift has travel left (the
+// default ear, the variants), from nothing where the shift reaches its end
+// (the two written so they meet), and no further than its reach.
+TEST(Control, TheFrontIsDrawnBackOnlyWhereTheCavumsShiftEnds) {
+  std::map<std::string, double> p = paramsWith({});
+  ASSERT_TRUE(p.count("front_pull") && p.count("cavum_shift") && p.count("front_reach"));
+  EXPECT_EQ(p.at("front_pull"), 0.0);
+  EXPECT_LT(p.at("cavum_shift"), 7.0);
+  // The shift's end, for the default d6: (d3 - 3.5 mm) / d6 = 19.04 / 45.72.
+  const double end = 3.5 + 19.04 / 45.72 * p.at("d6");
+  std::map<std::string, double> before = paramsWith({{"d3", std::to_string(end - 0.01) + "mm"}});
+  std::map<std::string, double> after = paramsWith({{"d3", std::to_string(end + 0.01) + "mm"}});
+  EXPECT_LT(before.at("cavum_shift"), 7.0);
+  EXPECT_EQ(before.at("front_pull"), 0.0);
+  EXPECT_EQ(after.at("cavum_shift"), 7.0);
+  EXPECT_GT(after.at("front_pull"), 0.0);
+  EXPECT_LT(after.at("front_pull"), 0.1);  // about 6.4 mm a mm of d3 there
+  std::map<std::string, double> far = paramsWith({{"d3", "20mm"}});
+  EXPECT_EQ(far.at("front_pull"), p.at("front_reach"));
+  EXPECT_EQ(paramsWith({{"d3", "20mm"}, {"top_point", "4mm"}}).at("front_pull"), 0.0);
 }
 
 // The default ear is the ear asked for at the CIPIC means: built as it is,
