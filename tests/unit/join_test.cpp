@@ -759,5 +759,30 @@ TEST(Build, TheTallestUprightEarStandsWithinTheBlockOfHead) {
   }
 }
 
+// A shallow cavum's floor is a plate raised out of the head whose sides
+// slope down to it; in the head they go straight down. Sloping all the way
+// to the plate's bottom, 12 mm in, the plate of a wide, flared ear with its
+// floor raised (a sampled ear's fitted params: d8 5 mm raises it 2.7 mm)
+// was 46 mm wider there than at its top and came out through the side of
+// the block of head. Inside the head, away from its rounded rims, the
+// block's side is all there is as far out as the plate reaches.
+TEST(Build, TheRaisedFloorStaysInsideTheBlockOfHead) {
+  const std::vector<Define> asked = {{"d1", "19.74mm"}, {"d2", "7.91mm"},     {"d3", "25.15mm"}, {"d4", "13.28mm"},
+                                     {"d5", "59.75mm"}, {"d6", "36.46mm"},    {"d7", "5.87mm"},  {"d8", "5.03mm"},
+                                     {"theta1", "25.2deg"}, {"theta2", "40.91deg"}};
+  Mesh m = test::buildModel("ear.ear", Quality::Preview, asked);
+  ASSERT_FALSE(m.positions.empty());
+  // The block: oval(64, 104) centred on (-8, 9), from y = 1.5 mm to 18 mm.
+  int outside = 0, side = 0;
+  for (const Vec3& p : m.positions) {
+    if (p.y < 3.5 || p.y > 16) continue;
+    const double r = std::sqrt(std::pow((p.x + 8) / 32, 2) + std::pow((p.z - 9) / 52, 2));
+    if (r > 0.6) ++side;
+    if (r > 0.6 && std::abs(r - 1) > 0.005) ++outside;  // neither on the block's side nor in the canal
+  }
+  EXPECT_GT(side, 50);
+  EXPECT_EQ(outside, 0);
+}
+
 }  // namespace
 }  // namespace pinna
