@@ -34,7 +34,8 @@ struct Target {
 
 // Single measures from low to high in their CIPIC range, and mixes of them:
 // targets the default ear reaches. What it cannot reach (d2 below about
-// 5.3 mm; d4 below 9 mm, not tried; d7 above about 7 mm, where the
+// 5.3 mm, where the cymba between the crura folds the blend; d4 below about
+// 7.8 mm; d7 above about 7 mm, where the
 // antihelix crimps near its foot; d3 above about 0.58 of d6, where the
 // cavum's shift and the front's pull both end) is listed in the README, not
 // hidden here.
@@ -53,7 +54,12 @@ const std::vector<Target>& targets() {
       {"tall_cavum", {{"d1", 21}}, {"d7"}},
       {"short_cymba", {{"d2", 5.5}}},
       {"tall_cymba", {{"d2", 8.5}}},
-      {"shorter_fossa", {{"d4", 11}}, {"d2", "d3", "d7"}},  // the crus of the helix at the top of its travel
+      // The crus of the helix at the top of its travel: past it the inferior
+      // crus goes down and the upper ear's front comes down over it; the
+      // incisure, risen with the crus, narrows the notch.
+      {"shorter_fossa", {{"d4", 11}}, {"d3", "d7"}},
+      {"short_fossa_short_cymba", {{"d4", 10}, {"d2", 6}}, {"d7"}},
+      {"shortest_fossa", {{"d4", 7.84}, {"d2", 7.3}}, {"d7"}},  // as CIPIC subject 127's right ear
       {"tall_fossa", {{"d4", 16.5}}, {"d7"}},
       // CIPIC's largest: the upper ear stretches, and the ear grows with it;
       // the crura at the bottom of their travel, d2 grows too.
