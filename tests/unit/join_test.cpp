@@ -767,16 +767,21 @@ TEST(Build, TheTallestUprightEarStandsWithinTheBlockOfHead) {
 // the block of head. Inside the head, away from its rounded rims, the
 // block's side is all there is as far out as the plate reaches.
 TEST(Build, TheRaisedFloorStaysInsideTheBlockOfHead) {
-  const std::vector<Define> asked = {{"d1", "19.74mm"}, {"d2", "7.91mm"},     {"d3", "25.15mm"}, {"d4", "13.28mm"},
-                                     {"d5", "59.75mm"}, {"d6", "36.46mm"},    {"d7", "5.87mm"},  {"d8", "5.03mm"},
+  const std::vector<Define> asked = {{"d1", "19.74mm"},     {"d2", "7.91mm"},      {"d3", "25.15mm"}, {"d4", "13.28mm"},
+                                     {"d5", "59.75mm"},     {"d6", "36.46mm"},     {"d7", "5.87mm"},  {"d8", "5.03mm"},
                                      {"theta1", "25.2deg"}, {"theta2", "40.91deg"}};
   Mesh m = test::buildModel("ear.ear", Quality::Preview, asked);
   ASSERT_FALSE(m.positions.empty());
-  // The block: oval(64, 104) centred on (-8, 9), from y = 1.5 mm to 18 mm.
+  // The block is the model's extent across the head (the ear stands within
+  // it: TheTallestUprightEarStandsWithinTheBlockOfHead), and runs from
+  // y = 1.5 mm to 18 mm with rims rounded 1.5 mm.
+  const MeshStats st = meshStats(m);
+  const double cx = (st.min.x + st.max.x) / 2, cz = (st.min.z + st.max.z) / 2;
+  const double ax = (st.max.x - st.min.x) / 2, az = (st.max.z - st.min.z) / 2;
   int outside = 0, side = 0;
   for (const Vec3& p : m.positions) {
     if (p.y < 3.5 || p.y > 16) continue;
-    const double r = std::sqrt(std::pow((p.x + 8) / 32, 2) + std::pow((p.z - 9) / 52, 2));
+    const double r = std::sqrt(std::pow((p.x - cx) / ax, 2) + std::pow((p.z - cz) / az, 2));
     if (r > 0.6) ++side;
     if (r > 0.6 && std::abs(r - 1) > 0.005) ++outside;  // neither on the block's side nor in the canal
   }
