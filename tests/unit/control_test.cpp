@@ -152,21 +152,47 @@ TEST(Control, TheIncisuresDefaultIsTheDefaultEarsLipShift) {
 // (the two written so they meet), and no further than its reach.
 TEST(Control, TheFrontIsDrawnBackOnlyWhereTheCavumsShiftEnds) {
   std::map<std::string, double> p = paramsWith({});
-  ASSERT_TRUE(p.count("front_pull") && p.count("cavum_shift") && p.count("front_reach"));
+  ASSERT_TRUE(p.count("front_pull") && p.count("cavum_shift") && p.count("front_reach") && p.count("shift_end"));
+  const double shiftEnd = p.at("shift_end");
   EXPECT_EQ(p.at("front_pull"), 0.0);
-  EXPECT_LT(p.at("cavum_shift"), 7.0);
-  // The shift's end, for the default d6: (d3 - 3.5 mm) / d6 = 19.04 / 45.72.
+  EXPECT_LT(p.at("cavum_shift"), shiftEnd);
+  // The shift's end, for the default d6 and a 7 mm travel: (d3 - 3.5 mm) / d6 = 19.04 / 45.72.
+  ASSERT_EQ(shiftEnd, 7.0);
   const double end = 3.5 + 19.04 / 45.72 * p.at("d6");
   std::map<std::string, double> before = paramsWith({{"d3", std::to_string(end - 0.01) + "mm"}});
   std::map<std::string, double> after = paramsWith({{"d3", std::to_string(end + 0.01) + "mm"}});
-  EXPECT_LT(before.at("cavum_shift"), 7.0);
+  EXPECT_LT(before.at("cavum_shift"), shiftEnd);
   EXPECT_EQ(before.at("front_pull"), 0.0);
-  EXPECT_EQ(after.at("cavum_shift"), 7.0);
+  EXPECT_EQ(after.at("cavum_shift"), shiftEnd);
   EXPECT_GT(after.at("front_pull"), 0.0);
   EXPECT_LT(after.at("front_pull"), 0.1);  // about 6.4 mm a mm of d3 there
   std::map<std::string, double> far = paramsWith({{"d3", "20mm"}});
   EXPECT_EQ(far.at("front_pull"), p.at("front_reach"));
   EXPECT_EQ(paramsWith({{"d3", "20mm"}, {"top_point", "4mm"}}).at("front_pull"), 0.0);
+}
+
+// The crus of the helix rises no higher than `crus_top`; what a short cymba
+// over a short fossa asks past it the inferior crus goes down instead, so the
+// gap between the two crura still follows d2, and the upper ear's front is
+// squeezed down over it. None of it at the default ear (nor the variants,
+// which build to the same bytes as before it), and no more than its cap.
+TEST(Control, TheInferiorCrusGoesDownOnlyWhereTheCrusOfTheHelixCanRiseNoMore) {
+  std::map<std::string, double> p = paramsWith({});
+  ASSERT_TRUE(p.count("crus_excess") && p.count("crus_top") && p.count("fossa_squeeze") && p.count("inferior_wanted"));
+  EXPECT_EQ(p.at("crus_excess"), 0.0);
+  EXPECT_EQ(p.at("fossa_squeeze"), 0.0);
+  EXPECT_EQ(p.at("inferior_shift"), p.at("inferior_wanted"));
+  EXPECT_LT(p.at("crus_shift"), p.at("crus_top"));
+  // d2 6 over d4 10: the crus would rise 4.7 mm.
+  std::map<std::string, double> s = paramsWith({{"d2", "6mm"}, {"d4", "10mm"}});
+  EXPECT_EQ(s.at("crus_shift"), s.at("crus_top"));
+  EXPECT_GT(s.at("crus_excess"), 2.0);
+  EXPECT_NEAR(s.at("inferior_shift") - s.at("crus_shift"), 6.0 - 10.45, 1e-9);  // the cymba's gap follows d2
+  EXPECT_GT(s.at("fossa_squeeze"), s.at("crus_excess"));
+  // Far past it, the excess stops at its cap and the gap no longer follows.
+  std::map<std::string, double> far = paramsWith({{"d2", "3.8mm"}, {"d4", "6mm"}});
+  EXPECT_EQ(far.at("crus_excess"), 3.2);
+  EXPECT_GT(far.at("inferior_shift") - far.at("crus_shift"), 3.8 - 10.45 + 1.0);
 }
 
 // The default ear is the ear asked for at the CIPIC means: built as it is,
