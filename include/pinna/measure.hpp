@@ -31,7 +31,9 @@
 // from the side, less a fitted plane) along straight profiles:
 //   d7          across the notch on the line from the landmark
 //               `incisure_back` to `incisure_front`, its width half-way down
-//               from its lower rim to its floor (the incisure's floor);
+//               from its lower rim to its floor (the incisure's floor, read
+//               no lower than the head plane: a hole the line crosses is not
+//               the notch);
 //   d1, d2, d4  up the pinna axis from the canal: the crus of the helix, the
 //               inferior crus and the helix rim above the fossa; d1 from the
 //               crus of the helix down to the incisure's floor, d2 from the

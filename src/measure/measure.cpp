@@ -54,6 +54,9 @@ struct Relief {
     return sum;
   }
   double floorLevel = 0;
+  // The head plane's height on the relief: the fitted plane is taken off.
+  double head(double x, double z) const { return -(plane[0] + plane[1] * x + plane[2] * z); }
+  std::array<double, 3> plane{0, 0, 0};
 };
 
 Relief relief(const Mesh& mesh, double side, double floorBelow) {
@@ -111,6 +114,7 @@ Relief relief(const Mesh& mesh, double side, double floorBelow) {
   Eigen::FullPivLU<Eigen::Matrix3d> lu(normal);
   if (!lu.isInvertible()) return r;  // degenerate: keep the raw heights
   const Eigen::Vector3d plane = lu.solve(rhs);
+  r.plane = {plane[0], plane[1], plane[2]};
   auto planeAt = [&](double x, double z) { return plane.dot(Eigen::Vector3d(1, x, z)); };
   for (int k = 0; k < r.nz; ++k)
     for (int j = 0; j < r.nx; ++j) {
@@ -155,11 +159,17 @@ struct Profile {
   }
 };
 
-Profile profile(const Relief& r, P2 o, P2 d, double len) {
+// With `aboveHead`, nothing reads lower than the head plane: a hole or pit
+// the line crosses (the canal's mouth, a pit round it) reads as the head's
+// surface there, as if the line stepped over it.
+Profile profile(const Relief& r, P2 o, P2 d, double len, bool aboveHead = false) {
   Profile p;
   size_t n = static_cast<size_t>(len / Profile::kStep) + 1;
   std::vector<double> raw(n);
-  for (size_t i = 0; i < n; ++i) raw[i] = r.at(o[0] + d[0] * p.pos(i), o[1] + d[1] * p.pos(i));
+  for (size_t i = 0; i < n; ++i) {
+    const double x = o[0] + d[0] * p.pos(i), z = o[1] + d[1] * p.pos(i);
+    raw[i] = aboveHead ? std::max(r.at(x, z), r.head(x, z)) : r.at(x, z);
+  }
   p.v.resize(n);
   const int half = 5;
   for (size_t i = 0; i < n; ++i) {
@@ -282,9 +292,13 @@ void measureConcha(const Mesh& mesh, double side, P2 c, double axisAngle,
     } else {
       P2 d{(b[0] - a[0]) / len, (b[1] - a[1]) / len};
       const double pad = 3;
-      Profile pn = profile(r, along(a, d, -pad), d, len + 2 * pad);
-      // The notch's floor: the lowest point between the two landmarks; its
-      // rims: the highest point on either side of it. (The first point where
+      Profile pn = profile(r, along(a, d, -pad), d, len + 2 * pad, true);
+      // The notch's floor: the lowest point between the two landmarks, no
+      // lower than the head (a notch that runs down beside the canal's
+      // mouth or over a pit round it is as wide as the tragus and the
+      // antitragus leave it at the head's surface, not as narrow as the
+      // hole: the hole's edge is not the notch's wall); its rims: the
+      // highest point on either side of it. (The first point where
       // the surface stops rising moved by millimetres as a shoulder on the
       // antitragus's front came and went.) The floor is also the lower end of d1.
       size_t lo = static_cast<size_t>(pad / Profile::kStep), hi = pn.v.size() - 1 - lo, floor = lo;

@@ -56,10 +56,11 @@ const std::vector<Target>& targets() {
       {"tall_cymba", {{"d2", 8.5}}},
       // The crus of the helix at the top of its travel: past it the inferior
       // crus goes down and the upper ear's front comes down over it; the
-      // incisure, risen with the crus, narrows the notch.
-      {"shorter_fossa", {{"d4", 11}}, {"d3", "d7"}},
-      {"short_fossa_short_cymba", {{"d4", 10}, {"d2", 6}}, {"d7"}},
-      {"shortest_fossa", {{"d4", 7.84}, {"d2", 7.3}}, {"d7"}},  // as CIPIC subject 127's right ear
+      // incisure rises with the crus, the line across the notch over the
+      // pit round the canal.
+      {"shorter_fossa", {{"d4", 11}}, {"d3"}},
+      {"short_fossa_short_cymba", {{"d4", 10}, {"d2", 6}}},
+      {"shortest_fossa", {{"d4", 7.84}, {"d2", 7.3}}},  // as CIPIC subject 127's right ear
       {"tall_fossa", {{"d4", 16.5}}, {"d7"}},
       // CIPIC's largest: the upper ear stretches, and the ear grows with it;
       // the crura at the bottom of their travel, d2 grows too.

@@ -327,6 +327,35 @@ TEST(Measure, TheCavumsWidthPassesOverALowerRidgeInsideIt) {
   EXPECT_NEAR(*m.value[2], front - back, 0.25);
 }
 
+// The plate leaning out toward its top (as a flared pinna leans off the
+// head), its notch running down to the head plane between the bumps on
+// z = -10 (a flat floor at height 0 round x = 0.5), and with `pit` a hole
+// 2 mm across cut into that floor, as where the notch runs down beside the
+// canal's mouth. The fitted plane stands far off the head at the plate's
+// middle, so a hole read at the head plane there lies 3 mm below the head
+// under the notch.
+double leaningNotchHeight(double x, double z, bool pit) {
+  if (pit && std::hypot(x - 0.5, z + 10) < 1) return -0.8;
+  const double h = reliefHeight(x, z) + 0.15 * (z + 10);
+  return std::max(0.0, h - 5 * gauss(std::hypot((x - 0.5) / 1.4, (z + 10) / 2.5), 1));
+}
+double leaningNotch(double x, double z) { return leaningNotchHeight(x, z, false); }
+double leaningNotchPit(double x, double z) { return leaningNotchHeight(x, z, true); }
+
+// A hole under the notch's line is not the notch's floor: the floor is no
+// lower than the head, and the notch as wide as its walls leave it there.
+TEST(Measure, TheIncisuresWidthPassesOverAHoleInItsFloor) {
+  std::string err;
+  Measurement plain, pitted;
+  ASSERT_TRUE(measurePinna(reliefPlate(leaningNotch), plateMarks(), plain, err)) << err;
+  ASSERT_TRUE(measurePinna(reliefPlate(leaningNotchPit), plateMarks(), pitted, err)) << err;
+  ASSERT_TRUE(plain.value[6] && pitted.value[6]) << plain.why[6] << pitted.why[6];
+  EXPECT_GT(*plain.value[6], 3.0);  // the notch, not the hole (2 mm)
+  EXPECT_NEAR(*pitted.value[6], *plain.value[6], 0.1);
+  ASSERT_TRUE(plain.value[0] && pitted.value[0]);
+  EXPECT_NEAR(*pitted.value[0], *plain.value[0], 0.1);  // d1 ends at that floor
+}
+
 // Measured on `plate` stretched along x or z (`axis` 0 or 2) by 0.4% at a
 // time, ten times, each of `measures` grows by as much, within 0.01 mm: it
 // follows the surface smoothly, not in steps of the sampling (a fit steps
