@@ -41,7 +41,7 @@ struct Relief {
   double x0 = 0, z0 = 0, cell = 0.05;
   int nx = 0, nz = 0;
   std::vector<double> h;
-  double at(double x, double z) const {  // bilinear; a hole reads as the head plane
+  double at(double x, double z) const {  // bilinear; a hole reads as floorLevel
     double fx = (x - x0) / cell - 0.5, fz = (z - z0) / cell - 0.5;
     int ix = static_cast<int>(std::floor(fx)), iz = static_cast<int>(std::floor(fz));
     double tx = fx - ix, tz = fz - iz, sum = 0;
@@ -53,8 +53,10 @@ struct Relief {
     }
     return sum;
   }
+  // `floorBelow` under the head plane at the grid's centre: one level for every
+  // hole, so a profile can tell a hole from the surface round it.
   double floorLevel = 0;
-  // The head plane's height on the relief: the fitted plane is taken off.
+  // The head plane's height on the relief (the fitted plane is taken off).
   double head(double x, double z) const { return -(plane[0] + plane[1] * x + plane[2] * z); }
   std::array<double, 3> plane{0, 0, 0};
 };
@@ -115,14 +117,12 @@ Relief relief(const Mesh& mesh, double side, double floorBelow) {
   if (!lu.isInvertible()) return r;  // degenerate: keep the raw heights
   const Eigen::Vector3d plane = lu.solve(rhs);
   r.plane = {plane[0], plane[1], plane[2]};
-  auto planeAt = [&](double x, double z) { return plane.dot(Eigen::Vector3d(1, x, z)); };
   for (int k = 0; k < r.nz; ++k)
     for (int j = 0; j < r.nx; ++j) {
       double& v = r.h[static_cast<size_t>(k) * r.nx + j];
-      if (!std::isnan(v)) v -= planeAt(r.x0 + (j + 0.5) * r.cell, r.z0 + (k + 0.5) * r.cell);
+      if (!std::isnan(v)) v += r.head(r.x0 + (j + 0.5) * r.cell, r.z0 + (k + 0.5) * r.cell);
     }
-  // A hole reads as the head plane, less the fitted plane at the grid's centre.
-  r.floorLevel = -floorBelow - planeAt(r.x0 + r.nx * r.cell / 2, r.z0 + r.nz * r.cell / 2);
+  r.floorLevel = r.head(r.x0 + r.nx * r.cell / 2, r.z0 + r.nz * r.cell / 2) - floorBelow;
   return r;
 }
 

@@ -55,9 +55,7 @@ const std::vector<Target>& targets() {
       {"short_cymba", {{"d2", 5.5}}},
       {"tall_cymba", {{"d2", 8.5}}},
       // The crus of the helix at the top of its travel: past it the inferior
-      // crus goes down and the upper ear's front comes down over it; the
-      // incisure rises with the crus, the line across the notch over the
-      // pit round the canal.
+      // crus goes down and the upper ear's front comes down over it.
       {"shorter_fossa", {{"d4", 11}}, {"d3"}},
       {"short_fossa_short_cymba", {{"d4", 10}, {"d2", 6}}},
       {"shortest_fossa", {{"d4", 7.84}, {"d2", 7.3}}},  // as CIPIC subject 127's right ear
