@@ -5,8 +5,8 @@
 // measured on its own, so the check does not trust the fit's own report.
 // The measures not asked stay near the default ear's: within 10% (angles
 // 3 degrees) of what it measures, shifted as the script derives them from
-// the asked ones (d3 follows d6), but for those each target names as
-// known to drift (the README lists them).
+// the asked ones (d1, d2 and d4 follow d5, d3 follows d6), but for those
+// each target names as known to drift (the README lists them).
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -41,9 +41,9 @@ struct Target {
 // hidden here.
 const std::vector<Target>& targets() {
   static const std::vector<Target> t = {
-      {"tall_wide_tilted", {{"d5", 70}, {"d6", 33}, {"theta1", 30}}, {"d1", "d2", "d4"}},
-      {"short", {{"d5", 58}}, {"d1", "d4"}},
-      {"tall", {{"d5", 74}}, {"d1", "d2", "d4"}},
+      {"tall_wide_tilted", {{"d5", 70}, {"d6", 33}, {"theta1", 30}}},
+      {"short", {{"d5", 58}}},
+      {"tall", {{"d5", 74}}},
       {"narrow", {{"d6", 25}}},
       {"wide", {{"d6", 33}}},
       {"upright", {{"theta1", 12}}},
@@ -81,7 +81,7 @@ const std::vector<Target>& targets() {
       {"shallow_concha", {{"d8", 5.5}}, {"d3"}},
       {"shallowest_concha", {{"d8", 3.65}}, {"d3", "d7"}},  // CIPIC's smallest
       {"deep_concha", {{"d8", 12}}},
-      {"tall_ear_deep_concha", {{"d5", 70}, {"d8", 12}}, {"d1", "d2", "d4"}},
+      {"tall_ear_deep_concha", {{"d5", 70}, {"d8", 12}}},
       {"flared_deep_concha", {{"theta2", 34}, {"d8", 11}}, {"d3"}},
   };
   return t;
