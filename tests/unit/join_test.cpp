@@ -789,5 +789,29 @@ TEST(Build, TheRaisedFloorStaysInsideTheBlockOfHead) {
   EXPECT_EQ(outside, 0);
 }
 
+// The ear canal runs in and then forward, toward the face, as a real one
+// does: a millimetre below its entrance it turns, so that 5 to 9 mm in, its
+// wall lies on average well in front of the entrance (a straight tube's is
+// centred on it) and reaches more than 4.5 mm forward of it.
+TEST(Build, TheEarCanalTurnsForwardBelowItsEntrance) {
+  Diagnostics d;
+  Scene s = evaluateFile(std::string(PINNA_SOURCE_DIR) + "/models/ear.ear", EvalOptions{}, d);
+  const std::map<std::string, Vec3> marks = placedLandmarks(s);
+  ASSERT_EQ(marks.count("canal_entrance"), 1u);
+  const Vec3 c = marks.at("canal_entrance");
+  Mesh m = test::buildModel("ear.ear", Quality::Preview);
+  ASSERT_FALSE(m.positions.empty());
+  double sum = 0, front = -1e300;
+  int n = 0;
+  for (const Vec3& p : m.positions) {
+    if (std::abs(p.z - c.z) > 3 || std::abs(p.x - c.x) > 8 || p.y < c.y + 5 || p.y > c.y + 9) continue;
+    sum += p.x - c.x, ++n;
+    front = std::max(front, p.x - c.x);
+  }
+  ASSERT_GT(n, 100);
+  EXPECT_GT(sum / n, 2.0);
+  EXPECT_GT(front, 4.5);
+}
+
 }  // namespace
 }  // namespace pinna
