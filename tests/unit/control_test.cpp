@@ -51,6 +51,8 @@ const std::vector<Target>& targets() {
       {"flat", {{"theta2", 22}}},
       {"flared", {{"theta2", 34}}, {"d3"}},
       {"short_cavum", {{"d1", 16.5}}},
+      // Past the incisure's travel the crura and the upper ear's front go down.
+      {"shortest_cavum", {{"d1", 14.32}}},  // CIPIC's smallest
       {"tall_cavum", {{"d1", 21}}, {"d7"}},
       {"short_cymba", {{"d2", 5.5}}},
       {"tall_cymba", {{"d2", 8.5}}},
