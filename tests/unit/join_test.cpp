@@ -796,11 +796,15 @@ TEST(Build, TheRaisedFloorStaysInsideTheBlockOfHead) {
 TEST(Build, TheEarCanalTurnsForwardBelowItsEntrance) {
   Diagnostics d;
   Scene s = evaluateFile(std::string(PINNA_SOURCE_DIR) + "/models/ear.ear", EvalOptions{}, d);
+  BuildOptions bo;
+  bo.quality = Quality::Preview;
+  std::vector<ExportNode> nodes = buildScene(s, bo, d);
+  ASSERT_FALSE(d.hasErrors()) << d.formatBrief();
+  ASSERT_EQ(nodes.size(), 1u);
+  const Mesh& m = nodes[0].mesh;
   const std::map<std::string, Vec3> marks = placedLandmarks(s);
   ASSERT_EQ(marks.count("canal_entrance"), 1u);
   const Vec3 c = marks.at("canal_entrance");
-  Mesh m = test::buildModel("ear.ear", Quality::Preview);
-  ASSERT_FALSE(m.positions.empty());
   double sum = 0, front = -1e300;
   int n = 0;
   for (const Vec3& p : m.positions) {
