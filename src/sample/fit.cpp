@@ -166,7 +166,7 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
     return sum;
   };
   auto close = [&](const Eigen::VectorXd& res) { return within(res, quality == Quality::Final); };
-  auto bounded = [&](Eigen::VectorXd step, bool polishing) {
+  auto bounded = [&](Eigen::VectorXd step, bool polishing, const Eigen::MatrixXd& jac) {
     if (!step.allFinite()) step = -r;
     std::vector<bool> held(static_cast<size_t>(n), false);
     for (Eigen::Index pass = 0; pass < n; ++pass) {
@@ -188,8 +188,8 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
       if (free.empty()) break;
       Eigen::VectorXd heldStep = step;
       heldStep(free).setZero();
-      const Eigen::VectorXd rest = -(r + jacobian * heldStep);
-      Eigen::VectorXd sf = Eigen::MatrixXd(jacobian(free, free)).fullPivLu().solve(Eigen::VectorXd(rest(free)));
+      const Eigen::VectorXd rest = -(r + jac * heldStep);
+      Eigen::VectorXd sf = Eigen::MatrixXd(jac(free, free)).fullPivLu().solve(Eigen::VectorXd(rest(free)));
       step(free) = sf.allFinite() ? sf : Eigen::VectorXd(rest(free));
     }
     // Nothing is left to gain when every measure still free is within its
@@ -227,7 +227,7 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
   };
   out.converged = close(r);
   auto stepOnce = [&](int& budget) {
-    Eigen::VectorXd step = bounded(-jacobian.fullPivLu().solve(r), quality == Quality::Final);
+    Eigen::VectorXd step = bounded(-jacobian.fullPivLu().solve(r), quality == Quality::Final, jacobian);
     if (step.norm() == 0) return false;  // at the edge of the region: nothing left to try
     // A step must not make the ear worse: a measure that jumps (its feature
     // found somewhere else, or gone) would also teach the Jacobian nonsense.
@@ -322,6 +322,13 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
       // first, then halfway to it, then the same for the second, until one
       // is closer to the targets than the best final build so far; that one
       // is kept.
+      // The final builds' own Jacobian: the preview's to begin with, then
+      // corrected by each final build of the polish (a Broyden update from
+      // the best one). The final surface can respond to a param more
+      // steeply than the preview, and in steps (the notch's width moved
+      // 0.33 mm at its final build for 0.12 mm of its param, where the
+      // preview's slope sent the steps past it and back, round after round).
+      Eigen::MatrixXd finalJacobian = jacobian;
       int finals = opts.finalSteps;
       while (havePreview && !out.converged && finals > 0) {
         goal = start - (measured(bestM) - measured(previewAt));
@@ -335,7 +342,7 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
         r = measured(bestM) - start;
         x = bestX;
         // Bounded by the polish's tolerances: the final build's errors.
-        const Eigen::VectorXd linear = bounded(-jacobian.fullPivLu().solve(r), true);
+        const Eigen::VectorXd linear = bounded(-finalJacobian.fullPivLu().solve(r), true, finalJacobian);
         if (linear.norm() > 0) steps.push_back(linear), previewOf.push_back(std::nullopt);
         // And the param of the measure furthest out alone, by its own
         // slope: near the end one measure is often all that is left out, and
@@ -351,8 +358,8 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
         }
         if (outside > 0) {
           Eigen::VectorXd alone = Eigen::VectorXd::Zero(n);
-          alone[worst] = -r[worst] / jacobian(worst, worst);
-          alone = bounded(alone, true);
+          alone[worst] = -r[worst] / finalJacobian(worst, worst);
+          alone = bounded(alone, true, finalJacobian);
           if (alone.norm() > 0) {
             const std::ptrdiff_t at = outside == 1 ? 0 : static_cast<std::ptrdiff_t>(steps.size());
             steps.insert(steps.begin() + at, alone);
@@ -370,6 +377,12 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
             Measurement cm;
             const bool built = build(cm, again);
             quality = Quality::Preview;
+            if (built) {
+              const Eigen::VectorXd dx = x - bestX, df = measured(cm) - measured(bestM);
+              const double ss = dx.squaredNorm();
+              if (ss > 0) finalJacobian += (df - finalJacobian * dx) * dx.transpose() / ss;
+              for (Eigen::Index k = 0; k < n; ++k) finalJacobian(k, k) = std::max(finalJacobian(k, k), 0.2);
+            }
             if (!built || finalMerit(cm) >= finalMerit(bestM) || strays(cm, bestM, firstFinal)) continue;
             better = true;
             take();
