@@ -226,6 +226,15 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
     return false;
   };
   out.converged = close(r);
+  // Broyden's update of a Jacobian from a step dx that changed the measures
+  // by df. Each measure grows with its own param, but a small step can seem
+  // to change nothing (a faceted preview surface moves in small jumps): each
+  // diagonal term is kept from collapsing, so the next step is never empty.
+  auto learn = [&](Eigen::MatrixXd& jac, const Eigen::VectorXd& dx, const Eigen::VectorXd& df) {
+    const double ss = dx.squaredNorm();
+    if (ss > 0) jac += (df - jac * dx) * dx.transpose() / ss;
+    for (Eigen::Index k = 0; k < n; ++k) jac(k, k) = std::max(jac(k, k), 0.2);
+  };
   auto stepOnce = [&](int& budget) {
     Eigen::VectorXd step = bounded(-jacobian.fullPivLu().solve(r), quality == Quality::Final, jacobian);
     if (step.norm() == 0) return false;  // at the edge of the region: nothing left to try
@@ -252,12 +261,7 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
       return false;
     }
     Eigen::VectorXd next = x + step;
-    double ss = step.squaredNorm();
-    if (ss > 0) jacobian += ((nr - r) - jacobian * step) * step.transpose() / ss;
-    // Each measure grows with its own param, but a small step can seem to
-    // change nothing (a faceted preview surface moves in small jumps). Keep
-    // each diagonal term from collapsing, so the next step is never empty.
-    for (Eigen::Index k = 0; k < n; ++k) jacobian(k, k) = std::max(jacobian(k, k), 0.2);
+    learn(jacobian, step, nr - r);
     x = next, r = nr, m = nm;
     take();
     out.converged = close(r);
@@ -377,12 +381,7 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
             Measurement cm;
             const bool built = build(cm, again);
             quality = Quality::Preview;
-            if (built) {
-              const Eigen::VectorXd dx = x - bestX, df = measured(cm) - measured(bestM);
-              const double ss = dx.squaredNorm();
-              if (ss > 0) finalJacobian += (df - finalJacobian * dx) * dx.transpose() / ss;
-              for (Eigen::Index k = 0; k < n; ++k) finalJacobian(k, k) = std::max(finalJacobian(k, k), 0.2);
-            }
+            if (built) learn(finalJacobian, x - bestX, measured(cm) - measured(bestM));
             if (!built || finalMerit(cm) >= finalMerit(bestM) || strays(cm, bestM, firstFinal)) continue;
             better = true;
             take();
