@@ -320,12 +320,12 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
       // The polish. A final build measures about what the preview of the
       // same params measures, plus an offset that changes slowly with them
       // (fairing and subdivision round the features off). Each round has
-      // two places to try: where the cheap preview steps lead when aimed at
-      // the targets less that offset, and one step of the preview's
-      // Jacobian from the final build's own errors. A final build at the
-      // first, then halfway to it, then the same for the second, until one
-      // is closer to the targets than the best final build so far; that one
-      // is kept.
+      // three places to try: where the cheap preview steps lead when aimed
+      // at the targets less that offset, one step of the final builds'
+      // Jacobian (below) from the final build's own errors, and the step of
+      // one param alone (further below). A final build at each, then halfway
+      // to it, in turn, until one is closer to the targets than the best
+      // final build so far; that one is kept.
       // The final builds' own Jacobian: the preview's to begin with, then
       // corrected by each final build of the polish (a Broyden update from
       // the best one). The final surface can respond to a param more
