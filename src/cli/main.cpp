@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <exception>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <iostream>
 #include <new>
@@ -302,16 +303,35 @@ int runBuild(const Args& a) {
   return kExitOk;
 }
 
+// What `render` and `measure` read: a script, built, or a glTF file, read
+// as it is (the landmarks travel inside it). The other formats `build`
+// writes carry no landmarks and are not read back: refused with a hint.
+enum class Input { Script, Gltf, Refused };
+Input inputOf(const std::string& file, const char* command) {
+  pinna::Format format;
+  if (!pinna::formatFromPath(file, format)) return Input::Script;
+  if (format == pinna::Format::Glb || format == pinna::Format::Gltf) return Input::Gltf;
+  std::cerr << file << ": error: pinna " << command << " reads an .ear script or a .glb/.gltf file\n"
+            << "  hint: pinna reads back only the glTF it writes (an " << std::filesystem::path(file).extension().string()
+            << " file carries no landmarks); give it the script, or the .glb built from it\n";
+  return Input::Refused;
+}
+
+// A glTF file's mesh (and its landmarks), or the error said.
+bool readGltfInput(const std::string& file, pinna::Mesh& mesh, std::map<std::string, pinna::Vec3>* landmarks) {
+  std::string err;
+  if (!std::ifstream(file)) err = "cannot read '" + file + "': no such file or not readable";
+  else if (pinna::readGltf(file, mesh, err, landmarks)) return true;
+  std::cerr << file << ": error: " << err << "\n";
+  return false;
+}
+
 // The mesh of one script (built) or glTF file (read), for a picture.
 int meshForPicture(const Args& a, pinna::Mesh& mesh) {
-  std::string ext = std::filesystem::path(a.file).extension().string();
-  if (ext == ".glb" || ext == ".gltf") {
-    std::string err;
-    if (!pinna::readGltf(a.file, mesh, err)) {
-      std::cerr << a.file << ": error: " << err << "\n";
-      return kExitScript;
-    }
-    return kExitOk;
+  switch (inputOf(a.file, "render")) {
+    case Input::Refused: return kExitUsage;
+    case Input::Gltf: return readGltfInput(a.file, mesh, nullptr) ? kExitOk : kExitScript;
+    case Input::Script: break;
   }
   pinna::Diagnostics diags;
   pinna::EvalOptions opts;
@@ -385,13 +405,10 @@ int runRender(const Args& a) {
 int runMeasure(const Args& a) {
   pinna::Mesh mesh;
   std::map<std::string, pinna::Vec3> landmarks;
-  std::string ext = std::filesystem::path(a.file).extension().string();
-  if (ext == ".glb" || ext == ".gltf") {
-    std::string err;
-    if (!pinna::readGltf(a.file, mesh, err, &landmarks)) {
-      std::cerr << a.file << ": error: " << err << "\n";
-      return kExitScript;
-    }
+  const Input input = inputOf(a.file, "measure");
+  if (input == Input::Refused) return kExitUsage;
+  if (input == Input::Gltf) {
+    if (!readGltfInput(a.file, mesh, &landmarks)) return kExitScript;
   } else {
     ScriptBuild b;
     if (int st = buildScript(a, b); st >= 0) return st;

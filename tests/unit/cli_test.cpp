@@ -84,6 +84,32 @@ TEST(Cli, MissingFileIsAScriptError) {
   EXPECT_NE(r.out.find("cannot read '/nonexistent/ear.ear'"), std::string::npos) << r.out;
 }
 
+// measure and render read a script or a glTF file. An STL (which carries no
+// landmarks) is refused with a hint, not read as a script; a missing glTF
+// file is said as plainly as a missing script.
+TEST(Cli, MeasureAndRenderReadScriptsAndGltfOnly) {
+  namespace fs = std::filesystem;
+  fs::path dir = fs::path(PINNA_BUILD_DIR) / "test-out" / "cli-inputs";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string stl = (dir / "ear.STL").string(), png = (dir / "ear.png").string();
+  std::ofstream(stl) << "solid ear\nendsolid ear\n";
+  RunResult m = runPinna("measure " + stl);
+  EXPECT_EQ(m.status, 2) << m.out;
+  EXPECT_NE(m.out.find(stl + ": error: pinna measure reads an .ear script or a .glb/.gltf file"), std::string::npos)
+      << m.out;
+  EXPECT_NE(m.out.find("(an .STL file carries no landmarks)"), std::string::npos) << m.out;
+  EXPECT_EQ(m.out.find("expected a statement"), std::string::npos) << m.out;
+  RunResult r = runPinna("render " + stl + " -o " + png);
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("pinna render reads"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(png));
+  RunResult g = runPinna("measure /nonexistent/ear.glb");
+  EXPECT_EQ(g.status, 1) << g.out;
+  EXPECT_NE(g.out.find("cannot read '/nonexistent/ear.glb': no such file or not readable"), std::string::npos)
+      << g.out;
+}
+
 // A mirrored export (the left ear) carries its landmarks mirrored into the
 // written file, so a built file's landmarks lie on its own surface.
 TEST(Cli, LandmarksFollowTheExportsTransforms) {
