@@ -36,8 +36,8 @@ if(NOT PINNA_SANITIZE)
   set(control_properties PROPERTIES FIXTURES_REQUIRED default_ear_measures
       ENVIRONMENT "PINNA_DEFAULT_MEASURES=${default_measures}")
 endif()
-gtest_discover_tests(pinna_tests TEST_FILTER "-Targets/Control.*:Control.TheDefaultEarMeasuresItsParams" DISCOVERY_TIMEOUT 60)
-gtest_discover_tests(pinna_tests TEST_FILTER "Targets/Control.*:Control.TheDefaultEarMeasuresItsParams" DISCOVERY_TIMEOUT 60
+gtest_discover_tests(pinna_tests TEST_FILTER "-Targets/Control.*:Control.TheDefaultEarMeasuresItsParams:Control.ACavumPastItsCeilingIsTheWidestTheEarCanMake" DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(pinna_tests TEST_FILTER "Targets/Control.*:Control.TheDefaultEarMeasuresItsParams:Control.ACavumPastItsCeilingIsTheWidestTheEarCanMake" DISCOVERY_TIMEOUT 60
   ${control_properties})
 
 # The CIPIC subject table: 70 fitted ten-measure builds, about a minute each,

@@ -267,6 +267,7 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
     out.converged = close(r);
     return true;
   };
+  const Eigen::VectorXd firstX = x;  // the params of the fit's first preview
   int budget = opts.maxSteps - out.builds;
   while (!out.converged && budget > 0)
     if (!stepOnce(budget)) break;
@@ -369,6 +370,24 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
             steps.insert(steps.begin() + at, alone);
             previewOf.insert(previewOf.begin() + at, std::nullopt);
           }
+        }
+        // Last, when the best final build so far measures that measure
+        // further from its target than the fit's first preview did, the
+        // same param alone back to where the fit began: a measure can read
+        // one way in the preview and another once the surface is smoothed,
+        // and the preview steps, each gaining a little along a plateau, can
+        // take its param far past where the final builds read best (asked
+        // d3 20 mm with d6 30 and d1 22, the preview's d3 stood near 17.1 mm
+        // from a param of 19 to 25 mm, the steps went to 24.6, and the final
+        // build there measured 13.08 where 19 to 23 measure 17.0 to 17.3).
+        // Where the fit has only come closer, going back cannot help, and
+        // the final builds it would cost are not spent.
+        if (outside > 0 && firstX[worst] != bestX[worst] &&
+            std::abs(r[worst]) > std::abs(measured(firstPreview)[worst] - start[worst])) {
+          Eigen::VectorXd toFirst = Eigen::VectorXd::Zero(n);
+          toFirst[worst] = firstX[worst] - bestX[worst];
+          steps.push_back(toFirst);
+          previewOf.push_back(std::nullopt);
         }
         bool better = false;
         for (size_t c = 0; c < steps.size() && !better; ++c)

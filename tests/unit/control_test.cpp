@@ -289,6 +289,31 @@ TEST(Control, AFlatEarKeepsItsCymba) {
   EXPECT_GT(m["d4"].get<double>(), 15.0) << r.out;
 }
 
+// A cavum wider than the ear can make (d3 20 mm at d6 30 mm, past its
+// ceiling of about 17 mm there) gives the widest it can, not a narrower one
+// than the default's: the preview's d3 stands near 17 mm over a long run of
+// its param, and the preview steps once ended on it where the final build
+// measured 13.1 mm.
+TEST(Control, ACavumPastItsCeilingIsTheWidestTheEarCanMake) {
+  if (test::kSanitized) GTEST_SKIP() << "a fitted final build takes minutes under the sanitizers";
+  fs::path dir = fs::path(PINNA_BUILD_DIR) / "test-out" / "control-past-the-ceiling";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string glb = (dir / "ear.glb").string();
+  test::ChildResult built =
+      test::runChild({"build", earScript(), "-o", glb, "-D", "d3=20mm", "-D", "d6=30mm", "-D", "d1=22mm"}, {}, 600);
+  ASSERT_EQ(built.status, 0) << built.err;
+  test::ChildResult measured = test::runChild({"measure", glb, "--json"});
+  ASSERT_EQ(measured.status, 0) << measured.err;
+  nlohmann::json m = nlohmann::json::parse(measured.out);
+  const nlohmann::json& own = defaultMeasures();
+  ASSERT_TRUE(m["d1"].is_number() && m["d3"].is_number() && m["d6"].is_number()) << measured.out;
+  ASSERT_TRUE(own.contains("d3") && own["d3"].is_number()) << own.dump();
+  EXPECT_GT(m["d3"].get<double>(), own["d3"].get<double>() + 1.0) << built.out;
+  EXPECT_NEAR(m["d1"].get<double>(), 22.0, 0.03 * 22.0) << built.out;
+  EXPECT_NEAR(m["d6"].get<double>(), 30.0, 0.03 * 30.0) << built.out;
+}
+
 TEST(Control, AtLeastTwentyTargetsCoverEveryControlledMeasure) {
   EXPECT_GE(targets().size(), 20u);
   for (const char* m : kMeasureNames) {
