@@ -23,8 +23,9 @@ target_compile_definitions(pinna_tests PRIVATE
   PINNA_BUILD_DIR="${PROJECT_BINARY_DIR}")
 add_dependencies(pinna_tests pinna)
 # Every control target holds the measures it does not ask to the default
-# ear's: a fixture measures the default ear once per ctest run instead of
-# once per target. Under the sanitizers the targets are skipped, so it is not
+# ear's (and the cavum asked past its ceiling is held wider than the
+# default's): a fixture measures the default ear once per ctest run instead
+# of once per target. Under the sanitizers the targets are skipped, so it is not
 # run there.
 set(control_properties)
 if(NOT PINNA_SANITIZE)
