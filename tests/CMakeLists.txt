@@ -37,8 +37,11 @@ if(NOT PINNA_SANITIZE)
   set(control_properties PROPERTIES FIXTURES_REQUIRED default_ear_measures
       ENVIRONMENT "PINNA_DEFAULT_MEASURES=${default_measures}")
 endif()
-gtest_discover_tests(pinna_tests TEST_FILTER "-Targets/Control.*:Control.TheDefaultEarMeasuresItsParams:Control.ACavumPastItsCeilingIsTheWidestTheEarCanMake" DISCOVERY_TIMEOUT 60)
-gtest_discover_tests(pinna_tests TEST_FILTER "Targets/Control.*:Control.TheDefaultEarMeasuresItsParams:Control.ACavumPastItsCeilingIsTheWidestTheEarCanMake" DISCOVERY_TIMEOUT 60
+# The tests that read the fixture's measures, and the rest without it.
+set(default_measure_tests
+    "Targets/Control.*:Control.TheDefaultEarMeasuresItsParams:Control.ACavumPastItsCeilingIsTheWidestTheEarCanMake")
+gtest_discover_tests(pinna_tests TEST_FILTER "-${default_measure_tests}" DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(pinna_tests TEST_FILTER "${default_measure_tests}" DISCOVERY_TIMEOUT 60
   ${control_properties})
 
 # The CIPIC subject table: 70 fitted ten-measure builds, about a minute each,
