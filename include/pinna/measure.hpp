@@ -39,9 +39,10 @@
 //               crus of the helix down to the incisure's floor, d2 from the
 //               inferior crus to the crus, d4 from the rim to the inferior
 //               crus;
-//   d3          the cavum's width across the axis, from its posterior wall
-//               forward to the ear-canal entrance, over the middle half of
-//               its height (the crus of the helix to the incisure's floor).
+//   d3          the cavum's width across the axis, from the crest of its
+//               posterior wall (the bowl's edge seen from the side) forward
+//               to the ear-canal entrance, over the middle half of its
+//               height (the crus of the helix to the incisure's floor).
 // grammar/README.md (Measurements) gives the details.
 #pragma once
 

@@ -328,7 +328,7 @@ void measureConcha(const Mesh& mesh, double side, P2 c, double axisAngle,
   if (notchFloor) lip = (c[0] - (*notchFloor)[0]) * up[0] + (c[1] - (*notchFloor)[1]) * up[1];
   std::optional<Rise> inferior, top;
   if (crus) inferior = riseFrom(pu, crus->top);        // the inferior crus of the antihelix
-  if (inferior) top = riseFrom(pu, inferior->top);     // the helix rim above the fossa
+  if (inferior) top = bowlWall(pu, inferior->top, 1.0, kBowlReach);  // the helix rim above the fossa
   if (crus && lip) out.value[0] = crus->top + *lip;
   else out.why[0] = !crus ? "no crus of the helix found above the canal on the pinna axis"
                           : out.why[6].empty() ? "no incisure floor found" : out.why[6];
@@ -337,20 +337,25 @@ void measureConcha(const Mesh& mesh, double side, P2 c, double axisAngle,
   if (inferior && top) out.value[3] = top->wall - inferior->top;
   else out.why[3] = "no rim found above the triangular fossa on the pinna axis";
   // d3: the cavum's width across the axis over the middle half of its
-  // height (between the crus of the helix and the incisure's floor): on lines
-  // across the axis every 0.5 mm, from the posterior wall of the concha (past
-  // the canal's mouth and any lower ridge inside the bowl) forward to the
-  // ear-canal entrance (the canal's front rim where the line crosses it, else
-  // the first rise), each at half its height; the median of those widths.
-  if (crus && lip) {
+  // height (between the crus of the helix and the incisure's floor), from
+  // the crest of the concha's posterior wall (past the canal's mouth and any
+  // lower ridge inside the bowl: where the bowl's edge is seen from the side,
+  // as in CIPIC's photographs) forward to the ear-canal entrance's front rim
+  // (at half its height, on the line across the axis through the entrance):
+  // the back wall's median over lines across the axis every 0.5 mm. Read
+  // half-way up, a back wall rising in two steps was read on the last step
+  // or on the whole wall, 4 mm apart, as its shelf levelled off or not; and
+  // the front read as the first rise on each line, lines above the canal met
+  // the tragus or the crus of the helix 4 to 8 mm before the canal, so that
+  // the median moved by 2 mm as a line or two passed the canal's top.
+  std::optional<Rise> entranceFront = riseFrom(profile(r, c, fwd, reach), 0, 0.7);
+  if (crus && lip && entranceFront) {
     std::vector<double> widths;
     double lo = -*lip, hi = crus->top, span = hi - lo;
     for (double sa = lo + 0.25 * span; sa <= lo + 0.75 * span + 1e-9; sa += 0.5) {
-      P2 o = along(c, up, sa);
-      Profile pb = profile(r, o, back, reach), pf = profile(r, o, fwd, reach);
+      Profile pb = profile(r, along(c, up, sa), back, reach);
       std::optional<Rise> wb = bowlWall(pb, outOfCanal(pb, r.floorLevel), 0.7, kBowlReach);
-      std::optional<Rise> wf = riseFrom(pf, 0, 0.7);
-      if (wb && wf) widths.push_back(wb->wall + wf->wall);
+      if (wb) widths.push_back(wb->top + entranceFront->wall);
     }
     if (!widths.empty()) {
       std::sort(widths.begin(), widths.end());
@@ -360,7 +365,7 @@ void measureConcha(const Mesh& mesh, double side, P2 c, double axisAngle,
       out.why[2] = "no concha walls found across the cavum";
     }
   } else {
-    out.why[2] = out.why[0];
+    out.why[2] = !entranceFront ? "no front rim of the ear-canal entrance found across the axis" : out.why[0];
   }
 }
 

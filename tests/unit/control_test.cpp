@@ -36,9 +36,10 @@ struct Target {
 // targets the default ear reaches. What it cannot reach (d2 below about
 // 5.3 mm, where the cymba between the crura folds the blend; d4 below about
 // 7.8 mm; d7 above about 7 mm, where the
-// antihelix crimps near its foot; d3 above about 0.58 of d6, where the
-// cavum's shift and the front's pull both end) is listed in the README, not
-// hidden here.
+// antihelix crimps near its foot; d3 above about 1.2 mm + 0.59 of d6, where
+// the cavum's shift and the front's pull both end, and below about 12.4 mm
+// at the default d6, where the shift forward ends) is listed in the README,
+// not hidden here.
 const std::vector<Target>& targets() {
   static const std::vector<Target> t = {
       {"tall_wide_tilted", {{"d5", 70}, {"d6", 33}, {"theta1", 30}}},
@@ -58,28 +59,31 @@ const std::vector<Target>& targets() {
       {"tall_cymba", {{"d2", 8.5}}},
       // The crus of the helix at the top of its travel: past it the inferior
       // crus goes down and the upper ear's front comes down over it.
-      {"shorter_fossa", {{"d4", 11}}, {"d3"}},
+      {"shorter_fossa", {{"d4", 11}}},
       {"short_fossa_short_cymba", {{"d4", 10}, {"d2", 6}}},
       {"shortest_fossa", {{"d4", 7.84}, {"d2", 7.3}}},  // as CIPIC subject 127's right ear
-      {"tall_fossa", {{"d4", 16.5}}, {"d7"}},
+      {"tall_fossa", {{"d4", 16.5}}},
       // CIPIC's largest: the upper ear stretches, and the ear grows with it;
       // the crura at the bottom of their travel, d2 grows too.
       {"tallest_fossa", {{"d4", 22.4}}, {"d2", "d5"}},
       {"narrow_notch", {{"d7", 4.2}}},
       {"narrowest_notch", {{"d7", 2.7}}},  // CIPIC's smallest
       {"wide_notch", {{"d7", 7}}},
-      {"narrow_cavum", {{"d3", 13}}, {"d7"}},  // the notch widens 10% as the cavum's back comes forward
+      {"narrow_cavum", {{"d3", 13}}},
       {"wide_cavum", {{"d3", 16}}},
       // A cavum wider than the lower back's shift makes it (past about 0.54
       // of d6): the upper ear's front is drawn back.
       {"wider_cavum", {{"d3", 17}}},
-      {"narrow_ear_wide_cavum", {{"d6", 27}, {"d3", 15.5}}},
-      {"wide_ear_wide_cavum", {{"d6", 33}, {"d3", 19.5}}, {"d7"}},  // d3 near its ceiling there, 0.59 of d6
+      // Its d7 reads 5.26, 4.92, 5.22, 6.11 and 5.32 mm as the d3 param goes
+      // from 15.5 to 16.2 mm (d6 26.51 mm, without the fit): the notch's
+      // surface, not its place, moves the reading there.
+      {"narrow_ear_wide_cavum", {{"d6", 27}, {"d3", 15.5}}, {"d7"}},
+      {"wide_ear_wide_cavum", {{"d6", 33}, {"d3", 19.5}}},  // d3 near its ceiling there, 0.59 of d6
       {"small_ear", {{"d5", 60}, {"d6", 27}, {"theta2", 24}}},
       {"concha_heights", {{"d1", 17.5}, {"d2", 7.2}, {"d4", 14}}},
       {"large_pose", {{"d5", 67}, {"d6", 31}, {"theta1", 20}, {"theta2", 30}}},
-      {"small_ear_tall_cavum", {{"d5", 61}, {"d1", 20}}, {"d7"}},
-      {"tall_cavum_and_fossa", {{"d1", 20}, {"d4", 16}}, {"d7"}},  // the incisure lower, as small_ear_tall_cavum
+      {"small_ear_tall_cavum", {{"d5", 61}, {"d1", 20}}},
+      {"tall_cavum_and_fossa", {{"d1", 20}, {"d4", 16}}, {"d7"}},  // the incisure lower
       {"shallow_concha", {{"d8", 5.5}}, {"d3"}},
       {"shallowest_concha", {{"d8", 3.65}}, {"d3", "d7"}},  // CIPIC's smallest
       {"deep_concha", {{"d8", 12}}},
@@ -157,9 +161,11 @@ TEST(Control, TheFrontIsDrawnBackOnlyWhereTheCavumsShiftEnds) {
   const double shiftEnd = p.at("shift_end");
   EXPECT_EQ(p.at("front_pull"), 0.0);
   EXPECT_LT(p.at("cavum_shift"), shiftEnd);
-  // The shift's end, for the default d6 and a 7 mm travel: (d3 - 3.5 mm) / d6 = 19.04 / 45.72.
+  // The shift's end, for the default d6 and a 7 mm travel: (d3_wall - 3.5 mm) / d6 = 19.04 / 45.72,
+  // d3_wall standing a constant before d3 (the wall's half height before its crest).
   ASSERT_EQ(shiftEnd, 7.0);
-  const double end = 3.5 + 19.04 / 45.72 * p.at("d6");
+  ASSERT_TRUE(p.count("d3_wall"));
+  const double end = p.at("d3") - p.at("d3_wall") + 3.5 + 19.04 / 45.72 * p.at("d6");
   std::map<std::string, double> before = paramsWith({{"d3", std::to_string(end - 0.01) + "mm"}});
   std::map<std::string, double> after = paramsWith({{"d3", std::to_string(end + 0.01) + "mm"}});
   EXPECT_LT(before.at("cavum_shift"), shiftEnd);
@@ -184,16 +190,16 @@ TEST(Control, TheInferiorCrusGoesDownOnlyWhereTheCrusOfTheHelixCanRiseNoMore) {
   EXPECT_EQ(p.at("fossa_squeeze"), 0.0);
   EXPECT_EQ(p.at("inferior_shift"), p.at("inferior_wanted"));
   EXPECT_LT(p.at("crus_shift"), p.at("crus_top"));
-  // d2 6 over d4 10: the crus would rise 4.7 mm.
+  // d2 6 over d4 10: the crus would rise 4.8 mm.
   std::map<std::string, double> s = paramsWith({{"d2", "6mm"}, {"d4", "10mm"}});
   EXPECT_EQ(s.at("crus_shift"), s.at("crus_top"));
   EXPECT_GT(s.at("crus_excess"), 2.0);
-  EXPECT_NEAR(s.at("inferior_shift") - s.at("crus_shift"), 6.0 - 10.45, 1e-9);  // the cymba's gap follows d2
+  EXPECT_NEAR(s.at("inferior_shift") - s.at("crus_shift"), 6.0 - 10.31, 1e-9);  // the cymba's gap follows d2
   EXPECT_GT(s.at("fossa_squeeze"), s.at("crus_excess"));
   // Far past it, the excess stops at its cap and the gap no longer follows.
   std::map<std::string, double> far = paramsWith({{"d2", "3.8mm"}, {"d4", "6mm"}});
   EXPECT_EQ(far.at("crus_excess"), 3.2);
-  EXPECT_GT(far.at("inferior_shift") - far.at("crus_shift"), 3.8 - 10.45 + 1.0);
+  EXPECT_GT(far.at("inferior_shift") - far.at("crus_shift"), 3.8 - 10.31 + 1.0);
 }
 
 // The default ear is the ear asked for at the CIPIC means: built as it is,

@@ -1,4 +1,5 @@
 // `pinna measure` on synthetic shapes whose answers are known.
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -288,9 +289,9 @@ TEST(Measure, TheConchasFeaturesAreFoundWhereTheyAre) {
   for (double z = 15; z <= 27; z += 0.001) valley = std::min(valley, reliefHeight(0, z));
   double rimWall = halfWay(20, 1, valley, reliefHeight(0, 34), true, 0);
   EXPECT_NEAR(*m.value[3], rimWall - 15, 0.25);
-  // d3: between the walls at x = -8 and x = 4, each at half its height.
-  double d3 = halfWay(-2, 1, reliefHeight(-2, 0), reliefHeight(4, 0), false, 0) -
-              halfWay(-2, -1, reliefHeight(-2, 0), reliefHeight(-8, 0), false, 0);
+  // d3: from the back wall's crest (x = -8) to the front wall (x = 4) at
+  // half its height.
+  double d3 = halfWay(-2, 1, reliefHeight(-2, 0), reliefHeight(4, 0), false, 0) + 8;
   EXPECT_NEAR(*m.value[2], d3, 0.25);
   // Without the incisure landmarks there is no notch, so neither d7 nor d1.
   marks.erase("incisure_back");
@@ -300,6 +301,27 @@ TEST(Measure, TheConchasFeaturesAreFoundWhereTheyAre) {
   EXPECT_FALSE(n.value[0]);
   EXPECT_NE(n.why[6].find("incisure_back"), std::string::npos);
   EXPECT_TRUE(n.value[1]);
+}
+
+// The relief with a step in the triangular fossa below the helix rim: the
+// fossa's floor rises 1.4 mm at z = 21 (across x = -3 .. 3) to a shelf that
+// runs level for 3 mm and more before the rim. The first rise above the
+// inferior crus is that step; the rim is the highest rise within reach.
+double fossaStepHeight(double x, double z) {
+  return reliefHeight(x, z) + 1.4 / (1 + std::exp(-(z - 21) / 0.3)) * gauss(std::max(0.0, std::abs(x) - 3), 1.0);
+}
+
+TEST(Measure, AStepInTheFossaIsNotTheHelixRim) {
+  Measurement m;
+  std::string err;
+  ASSERT_TRUE(measurePinna(reliefPlate(fossaStepHeight), plateMarks(), m, err)) << err;
+  ASSERT_TRUE(m.value[3]) << m.why[3];
+  // The rim's wall half-way up from the shelf (at z = 23.5) to the rim's top.
+  const double level = 0.5 * (fossaStepHeight(0, 23.5) + fossaStepHeight(0, 34));
+  double wall = 23.5;
+  while (fossaStepHeight(0, wall) < level) wall += 0.001;
+  EXPECT_GT(wall, 26.5);
+  EXPECT_NEAR(*m.value[3], wall - 15, 0.25);
 }
 
 // The relief with a lower ridge inside the cavum, between the canal and its
@@ -316,15 +338,36 @@ TEST(Measure, TheCavumsWidthPassesOverALowerRidgeInsideIt) {
   std::string err;
   ASSERT_TRUE(measurePinna(plate, plateMarks(), m, err)) << err;
   ASSERT_TRUE(m.value[2]) << m.why[2];
-  // The back wall at x = -8, half-way up from the valley behind the ridge;
-  // the front wall at x = 4 as on the plain relief.
-  double valley = 1e9;
-  for (double x = -8; x <= -3.5; x += 0.001) valley = std::min(valley, pitRimHeight(x, 0));
-  double level = 0.5 * (valley + pitRimHeight(-8, 0)), back = -3.5;
-  while (pitRimHeight(back, 0) > valley + 1e-9) back -= 0.001;  // into the valley
-  while (pitRimHeight(back, 0) < level) back -= 0.001;
+  // The back wall's crest at x = -8, not the ridge's at x = -3.5; the front
+  // wall at x = 4 as on the plain relief.
   double front = halfWay(-2, 1, reliefHeight(-2, 0), reliefHeight(4, 0), false, 0);
-  EXPECT_NEAR(*m.value[2], front - back, 0.25);
+  EXPECT_NEAR(*m.value[2], front + 8, 0.25);
+}
+
+// The relief with the cavum's back wall rising in two steps, as a flared
+// pinna's does: 3 mm off the plate at 6 mm behind the axis, a 4 mm shelf
+// gaining `gain` mm, then a ridge 3 mm higher with its crest 12.5 mm
+// behind. Half-way up, the wall read 6 mm behind the axis when the shelf
+// levelled off (gained under 0.3 mm over 3 mm) and near the ridge's crest
+// when it did not; from its crest, d3 is the same either way.
+double twoStepWallHeight(double x, double z, double gain) {
+  const double along = gauss(std::max(0.0, std::abs(z + 2) - 7), 1.0), s = -x;
+  const double wall = 3 / (1 + std::exp(-(s - 6) / 0.3)) + gain * std::clamp((s - 6.5) / 4, 0.0, 1.0) +
+                      3 * gauss(s - 12.5, 0.7);
+  return reliefHeight(x, z) + (wall - 3 * gauss(x + 8, 1.5)) * along;
+}
+double levelShelfHeight(double x, double z) { return twoStepWallHeight(x, z, 0.2); }
+double risingShelfHeight(double x, double z) { return twoStepWallHeight(x, z, 1.2); }
+
+TEST(Measure, ABackWallInTwoStepsReadsTheSameWhetherItsShelfLevelsOrNot) {
+  const double front = halfWay(-2, 1, reliefHeight(-2, 0), reliefHeight(4, 0), false, 0);
+  for (auto height : {levelShelfHeight, risingShelfHeight}) {
+    Measurement m;
+    std::string err;
+    ASSERT_TRUE(measurePinna(reliefPlate(height), plateMarks(), m, err)) << err;
+    ASSERT_TRUE(m.value[2]) << m.why[2];
+    EXPECT_NEAR(*m.value[2], front + 12.5, 0.25) << (height == levelShelfHeight ? "level" : "rising");
+  }
 }
 
 // The plate leaning out toward its top (as a flared pinna leans off the
