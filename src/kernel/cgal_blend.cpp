@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <iterator>
 #include <set>
+#include <stdexcept>
 
 #include "pinna/kernel.hpp"
 #include "surface_mesh.hpp"
@@ -163,7 +164,27 @@ BlendStatus blendSeam(Mesh& mesh, const std::vector<SeamSegment>& seam, const Bl
   for (Face f : band) changed += PMP::face_bbox(f, sm);
   try {
     SurfaceMesh before = sm;
-    PMP::isotropic_remeshing(band, edge, sm, params::number_of_iterations(3));
+    // CGAL 5.5's remeshing of a part of a mesh can ask, in its edge flips,
+    // for the patch of a face outside the part, and throw std::out_of_range
+    // ("map::at"; seen in a narrow ear with a narrow cavum, d6 25 and d3
+    // 10 mm). The band is remeshed again from the same start at a slightly
+    // shorter, then longer edge, which meets other flips.
+    const double tries[] = {edge, 0.9 * edge, 1.1 * edge};
+    for (size_t t = 0;; ++t) {
+      try {
+        PMP::isotropic_remeshing(band, tries[t], sm, params::number_of_iterations(3));
+        break;
+      } catch (const std::out_of_range& e) {
+        if (t + 1 == std::size(tries)) {
+          char lengths[96];
+          std::snprintf(lengths, sizeof lengths, "%.2f, %.2f and %.2f mm", tries[0], tries[1], tries[2]);
+          error = std::string("remeshing the rounded band failed at edge lengths of ") + lengths +
+                  " (CGAL: " + e.what() + "); a slightly different radius meets other flips";
+          return BlendStatus::Failed;
+        }
+        sm = before;
+      }
+    }
     sm.collect_garbage();
     restoreParts(sm, before, band);
     if (opts.fair) {

@@ -388,6 +388,18 @@ INSTANTIATE_TEST_SUITE_P(Models, ShippedModel, ::testing::ValuesIn(shippedModels
 
 // The checker itself must find what it claims to: an open, a flipped, a
 // two-piece and a crossing mesh each fail.
+// A narrow ear with a narrow cavum (d6 25 mm, d3 10 mm, both inside CIPIC's
+// range), where CGAL's remeshing of the head's rounded band threw
+// std::out_of_range and the build failed with "the blend failed: map::at".
+TEST(Reliability, ANarrowEarWithANarrowCavumBuilds) {
+  if (test::kSanitized) GTEST_SKIP() << "a final build takes minutes under the sanitizers";
+  fs::path glb = outDir("narrow-cavum") / "ear.glb";
+  std::string ear = std::string(PINNA_SOURCE_DIR) + "/models/ear.ear";
+  test::ChildResult r = test::runChild({"build", ear, "--no-fit", "-D", "d6=25mm", "-D", "d3=10mm", "-o", glb.string()});
+  ASSERT_EQ(r.status, 0) << r.err;
+  test::expectOneSolidFile(glb.string());
+}
+
 TEST(Reliability, TheIndependentCheckerCatchesBrokenSolids) {
   auto tetra = [](double dx) {
     test::Soup s;
