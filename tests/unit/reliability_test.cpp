@@ -386,8 +386,6 @@ INSTANTIATE_TEST_SUITE_P(Models, ShippedModel, ::testing::ValuesIn(shippedModels
   return name;
 });
 
-// The checker itself must find what it claims to: an open, a flipped, a
-// two-piece and a crossing mesh each fail.
 // A narrow ear with a narrow cavum (d6 25 mm, d3 10 mm, both inside CIPIC's
 // range), where CGAL's remeshing of the head's rounded band threw
 // std::out_of_range and the build failed with "the blend failed: map::at".
@@ -400,6 +398,8 @@ TEST(Reliability, ANarrowEarWithANarrowCavumBuilds) {
   test::expectOneSolidFile(glb.string());
 }
 
+// The checker itself must find what it claims to: an open, a flipped, a
+// two-piece and a crossing mesh each fail.
 TEST(Reliability, TheIndependentCheckerCatchesBrokenSolids) {
   auto tetra = [](double dx) {
     test::Soup s;
