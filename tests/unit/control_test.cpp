@@ -35,8 +35,7 @@ struct Target {
 // Single measures from low to high in their CIPIC range, and mixes of them:
 // targets the default ear reaches. What it cannot reach (d2 below about
 // 5.3 mm, where the cymba between the crura folds the blend; d4 below about
-// 7.8 mm; d7 above about 7 mm, where the
-// antihelix crimps near its foot; d3 above about 1.2 mm + 0.59 of d6, where
+// 7.8 mm; d3 above about 1.2 mm + 0.59 of d6, where
 // the cavum's shift and the front's pull both end, and below about 12.4 mm
 // at the default d6, where the shift forward ends) is listed in the README,
 // not hidden here.
@@ -69,6 +68,10 @@ const std::vector<Target>& targets() {
       {"narrow_notch", {{"d7", 4.2}}},
       {"narrowest_notch", {{"d7", 2.7}}},  // CIPIC's smallest
       {"wide_notch", {{"d7", 7}}},
+      // Past about 5.8 mm the antitragus's front end goes down faster, over
+      // the lobe's upper edge, and the incisure rises to keep d1.
+      {"wider_notch", {{"d7", 8.5}}},
+      {"widest_notch", {{"d7", 9.11}}},  // CIPIC's largest
       {"narrow_cavum", {{"d3", 13}}},
       {"wide_cavum", {{"d3", 16}}},
       // A cavum wider than the lower back's shift makes it (past about 0.54
