@@ -398,6 +398,19 @@ TEST(Reliability, ANarrowEarWithANarrowCavumBuilds) {
   test::expectOneSolidFile(glb.string());
 }
 
+// A notch as wide as 7 mm (CIPIC's 90th percentile or so) at the default
+// size builds without the antihelix crimping at its foot, which follows the
+// antitragus back: it crimped from about 5.6 mm while the foot's first span
+// shortened toward its end as the foot came back.
+TEST(Reliability, AWideNotchLeavesTheAntihelixUncrimped) {
+  fs::path glb = outDir("wide-notch") / "ear.glb";
+  std::string ear = std::string(PINNA_SOURCE_DIR) + "/models/ear.ear";
+  test::ChildResult r = test::runChild(
+      {"build", ear, "--no-fit", "--quality", "preview", "--strict", "-D", "d7=7mm", "-o", glb.string()});
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.err.find("crimps"), std::string::npos) << r.err;
+}
+
 // The checker itself must find what it claims to: an open, a flipped, a
 // two-piece and a crossing mesh each fail.
 TEST(Reliability, TheIndependentCheckerCatchesBrokenSolids) {
