@@ -6,7 +6,9 @@
 #include <sys/stat.h>
 
 #include <algorithm>
+#include <array>
 #include <cctype>
+#include <cmath>
 #include <filesystem>
 #include <cstdio>
 #include <fstream>
@@ -396,6 +398,50 @@ TEST(Reliability, ANarrowEarWithANarrowCavumBuilds) {
   test::ChildResult r = test::runChild({"build", ear, "--no-fit", "-D", "d6=25mm", "-D", "d3=10mm", "-o", glb.string()});
   ASSERT_EQ(r.status, 0) << r.err;
   test::expectOneSolidFile(glb.string());
+}
+
+// How far out of the head (+z, mm) the outermost surface of `soup` (in
+// metres) lies over the point (x, y) mm of the head's plane; -1e9 where no
+// triangle covers it.
+double outermostAt(const test::Soup& soup, double x, double y) {
+  double best = -1e9;
+  for (const std::array<uint32_t, 3>& t : soup.triangles) {
+    std::array<std::array<double, 3>, 3> p;
+    for (int k = 0; k < 3; ++k)
+      for (int c = 0; c < 3; ++c) p[k][c] = soup.points[t[k]][c] * 1000;
+    double ax = p[1][0] - p[0][0], ay = p[1][1] - p[0][1], bx = p[2][0] - p[0][0], by = p[2][1] - p[0][1];
+    double det = ax * by - ay * bx;
+    if (std::abs(det) < 1e-12) continue;
+    double qx = x - p[0][0], qy = y - p[0][1];
+    double u = (qx * by - qy * bx) / det, v = (ax * qy - ay * qx) / det;
+    if (u < 0 || v < 0 || u + v > 1) continue;
+    best = std::max(best, p[0][2] + u * (p[1][2] - p[0][2]) + v * (p[2][2] - p[0][2]));
+  }
+  return best;
+}
+
+// The cavum's floor behind the canal lies at the head's surface, as a real
+// ear's does, not on a shelf of the sheet: over a window 3.5 to 6.5 mm behind
+// the canal's centre and up to 1.5 mm above or below it, the default ear's
+// outermost surface stood 5.1 to 7.9 mm out of the head (at preview) while
+// its bowl was pressed in round the canal only.
+TEST(Anatomy, TheCavumsFloorLiesAtTheHeadBehindTheCanal) {
+  fs::path glb = outDir("cavum-floor") / "ear.glb";
+  std::string ear = std::string(PINNA_SOURCE_DIR) + "/models/ear.ear";
+  test::ChildResult r = test::runChild({"build", ear, "--quality", "preview", "-o", glb.string()});
+  ASSERT_EQ(r.status, 0) << r.err;
+  test::Soup soup;
+  std::string why;
+  ASSERT_TRUE(test::readGlbSoup(test::readText(glb.string()), soup, why)) << why;
+  double highest = -1e9, lowest = 1e9;
+  for (double x = -6.5; x <= -3.5 + 1e-9; x += 0.5)
+    for (double y = -1.5; y <= 1.5 + 1e-9; y += 0.5) {
+      double z = outermostAt(soup, x, y);
+      highest = std::max(highest, z);
+      lowest = std::min(lowest, z);
+    }
+  EXPECT_LT(highest, 1.5) << "the floor stands out of the head";
+  EXPECT_GT(lowest, -3.0) << "the window is over the canal, not the floor";
 }
 
 // A notch as wide as 7 mm (CIPIC's 90th percentile or so) at the default
