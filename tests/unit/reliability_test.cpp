@@ -2,7 +2,8 @@
 // diagnostics with the right exit status and leave no broken file; hostile
 // scripts stop fast in little memory; outputs are byte-for-byte repeatable;
 // every shipped model builds to a valid, watertight file, and every human one
-// has all ten CIPIC measures.
+// has all ten CIPIC measures; and the default ear's cavum has its floor at
+// the head behind the canal.
 #include <sys/stat.h>
 
 #include <algorithm>
