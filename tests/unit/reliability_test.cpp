@@ -406,9 +406,53 @@ TEST(Reliability, ANarrowEarWithANarrowCavumBuilds) {
   test::expectOneSolidFile(glb.string());
 }
 
-// The outermost surface of `soup` (in metres), its largest z in mm, over a
-// grid of `step` mm cells from (x0, y0) to (x1, y1) mm: each triangle sets
-// the cells whose centres it covers. A cell no triangle covers stays at -1e9.
+// How far out of the head (+z, mm) the outermost surface of `soup` (in
+// metres) lies over the point (x, y) mm of the head's plane; -1e9 where no
+// triangle covers it.
+double outermostAt(const test::Soup& soup, double x, double y) {
+  double best = -1e9;
+  for (const std::array<uint32_t, 3>& t : soup.triangles) {
+    std::array<std::array<double, 3>, 3> p;
+    for (int k = 0; k < 3; ++k)
+      for (int c = 0; c < 3; ++c) p[k][c] = soup.points[t[k]][c] * 1000;
+    double ax = p[1][0] - p[0][0], ay = p[1][1] - p[0][1], bx = p[2][0] - p[0][0], by = p[2][1] - p[0][1];
+    double det = ax * by - ay * bx;
+    if (std::abs(det) < 1e-12) continue;
+    double qx = x - p[0][0], qy = y - p[0][1];
+    double u = (qx * by - qy * bx) / det, v = (ax * qy - ay * qx) / det;
+    if (u < 0 || v < 0 || u + v > 1) continue;
+    best = std::max(best, p[0][2] + u * (p[1][2] - p[0][2]) + v * (p[2][2] - p[0][2]));
+  }
+  return best;
+}
+
+// The cavum's floor behind the canal lies at the head's surface, as a real
+// ear's does, not on a shelf of the sheet: over a window 3.5 to 6.5 mm behind
+// the canal's centre and up to 1.5 mm above or below it, the default ear's
+// outermost surface stood 5.1 to 7.9 mm out of the head (at preview) while
+// its bowl was pressed in round the canal only.
+TEST(Anatomy, TheCavumsFloorLiesAtTheHeadBehindTheCanal) {
+  fs::path glb = outDir("cavum-floor") / "ear.glb";
+  std::string ear = std::string(PINNA_SOURCE_DIR) + "/models/ear.ear";
+  test::ChildResult r = test::runChild({"build", ear, "--quality", "preview", "-o", glb.string()});
+  ASSERT_EQ(r.status, 0) << r.err;
+  test::Soup soup;
+  std::string why;
+  ASSERT_TRUE(test::readGlbSoup(test::readText(glb.string()), soup, why)) << why;
+  double highest = -1e9, lowest = 1e9;
+  for (double x = -6.5; x <= -3.5 + 1e-9; x += 0.5)
+    for (double y = -1.5; y <= 1.5 + 1e-9; y += 0.5) {
+      double z = outermostAt(soup, x, y);
+      highest = std::max(highest, z);
+      lowest = std::min(lowest, z);
+    }
+  EXPECT_LT(highest, 1.5) << "the floor stands out of the head";
+  EXPECT_GT(lowest, -3.0) << "the window is over the canal, not the floor";
+}
+
+// The outermost surface (the largest z, mm) over a grid of `step` mm cells
+// from (x0, y0) to (x1, y1): each triangle sets the cells whose centres it
+// covers. A cell no triangle covers stays at -1e9.
 struct Heights {
   double x0, y0, step;
   int nx, ny;
@@ -442,44 +486,6 @@ Heights outermostMap(const test::Soup& soup, double x0, double y0, double x1, do
       }
   }
   return h;
-}
-
-// How far out of the head (+z, mm) the outermost surface of `soup` (in
-// metres) lies over the point (x, y) mm of the head's plane; -1e9 where no
-// triangle covers it.
-double outermostAt(const test::Soup& soup, double x, double y) {
-  const double e = 0.005;  // one cell centred on the point
-  return outermostMap(soup, x - e, y - e, x + e, y + e, 2 * e).z[0];
-}
-
-// The default ear built at preview into test-out/NAME and read back.
-::testing::AssertionResult previewDefaultEar(const std::string& name, test::Soup& soup) {
-  fs::path glb = outDir(name) / "ear.glb";
-  std::string ear = std::string(PINNA_SOURCE_DIR) + "/models/ear.ear";
-  test::ChildResult r = test::runChild({"build", ear, "--quality", "preview", "-o", glb.string()});
-  if (r.status != 0) return ::testing::AssertionFailure() << r.err;
-  std::string why;
-  if (!test::readGlbSoup(test::readText(glb.string()), soup, why)) return ::testing::AssertionFailure() << why;
-  return ::testing::AssertionSuccess();
-}
-
-// The cavum's floor behind the canal lies at the head's surface, as a real
-// ear's does, not on a shelf of the sheet: over a window 3.5 to 6.5 mm behind
-// the canal's centre and up to 1.5 mm above or below it, the default ear's
-// outermost surface stood 5.1 to 7.9 mm out of the head (at preview) while
-// its bowl was pressed in round the canal only.
-TEST(Anatomy, TheCavumsFloorLiesAtTheHeadBehindTheCanal) {
-  test::Soup soup;
-  ASSERT_TRUE(previewDefaultEar("cavum-floor", soup));
-  double highest = -1e9, lowest = 1e9;
-  for (double x = -6.5; x <= -3.5 + 1e-9; x += 0.5)
-    for (double y = -1.5; y <= 1.5 + 1e-9; y += 0.5) {
-      double z = outermostAt(soup, x, y);
-      highest = std::max(highest, z);
-      lowest = std::min(lowest, z);
-    }
-  EXPECT_LT(highest, 1.5) << "the floor stands out of the head";
-  EXPECT_GT(lowest, -3.0) << "the window is over the canal, not the floor";
 }
 
 // How high a walk over the map from (x, y) to (tx, ty), in steps to the four
@@ -520,8 +526,13 @@ double lowestPass(Heights& h, double x, double y, double tx, double ty) {
 // across to the antihelix as a flat band, it climbed 4.7 mm (round the
 // cymba's front, over the crus's root).
 TEST(Anatomy, TheCymbaRunsIntoTheCavumBehindTheCrusOfTheHelix) {
+  fs::path glb = outDir("cymba-cavum") / "ear.glb";
+  std::string ear = std::string(PINNA_SOURCE_DIR) + "/models/ear.ear";
+  test::ChildResult r = test::runChild({"build", ear, "--quality", "preview", "-o", glb.string()});
+  ASSERT_EQ(r.status, 0) << r.err;
   test::Soup soup;
-  ASSERT_TRUE(previewDefaultEar("cymba-cavum", soup));
+  std::string why;
+  ASSERT_TRUE(test::readGlbSoup(test::readText(glb.string()), soup, why)) << why;
   Heights h = outermostMap(soup, -16, -4, 6, 20, 0.25);
   const double cymba_x = -6.5, cymba_y = 15.5, cavum_x = -3, cavum_y = 0;
   ASSERT_LT(h.at(h.col(cymba_x), h.row(cymba_y)), 0.5) << "not the cymba's floor";
