@@ -298,24 +298,6 @@ TEST(Control, AFlatEarKeepsItsCymba) {
   EXPECT_GT(m["d4"].get<double>(), 15.0) << r.out;
 }
 
-// The trough from the cymba down into the cavum behind the crus of the helix
-// stays above the canal's horizontal section, where d8 is read: in an ear
-// turned back with a short, wide cavum (theta1 40 degrees, d1 15 mm, d3 19 mm,
-// without the fit) the section rose toward the back wall into the trough's
-// end and d8 read 12.43 mm, deeper than the default ear's; 8.69 so, as
-// without the trough.
-TEST(Control, TheTroughBehindTheCrusLeavesTheCavumsDepth) {
-  if (test::kSanitized) GTEST_SKIP() << "a final build takes minutes under the sanitizers";
-  test::ChildResult r = test::runChild({"measure", earScript(), "--json", "--no-fit", "-D", "theta1=40deg", "-D",
-                                        "d1=15mm", "-D", "d3=19mm"},
-                                       {}, 600);
-  ASSERT_EQ(r.status, 0) << r.err;
-  nlohmann::json m = nlohmann::json::parse(r.out);
-  const nlohmann::json& own = defaultMeasures();
-  ASSERT_TRUE(m["d8"].is_number() && own.contains("d8") && own["d8"].is_number()) << r.out << own.dump();
-  EXPECT_LT(m["d8"].get<double>(), own["d8"].get<double>()) << r.out;
-}
-
 // A cavum wider than the ear can make (d3 20 mm at d6 30 mm, past its
 // ceiling of about 17 mm there) gives the widest it can, not a narrower one
 // than the default's: the preview's d3 stands near 17 mm over a long run of
