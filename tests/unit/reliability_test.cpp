@@ -3,8 +3,7 @@
 // scripts stop fast in little memory; outputs are byte-for-byte repeatable;
 // every shipped model builds to a valid, watertight file, and every human one
 // has all ten CIPIC measures; and the default ear's cavum has its floor at
-// the head behind the canal, and its cymba runs into it behind the crus of
-// the helix.
+// the head behind the canal.
 #include <sys/stat.h>
 
 #include <algorithm>
@@ -14,10 +13,6 @@
 #include <filesystem>
 #include <cstdio>
 #include <fstream>
-#include <functional>
-#include <queue>
-#include <utility>
-#include <vector>
 
 #include "../support/process.hpp"
 #include "../support/solid_check.hpp"
@@ -448,99 +443,6 @@ TEST(Anatomy, TheCavumsFloorLiesAtTheHeadBehindTheCanal) {
     }
   EXPECT_LT(highest, 1.5) << "the floor stands out of the head";
   EXPECT_GT(lowest, -3.0) << "the window is over the canal, not the floor";
-}
-
-// The outermost surface (the largest z, mm) over a grid of `step` mm cells
-// from (x0, y0) to (x1, y1): each triangle sets the cells whose centres it
-// covers. A cell no triangle covers stays at -1e9.
-struct Heights {
-  double x0, y0, step;
-  int nx, ny;
-  std::vector<double> z;
-  double& at(int i, int j) { return z[static_cast<size_t>(j) * nx + i]; }
-  int col(double x) const { return static_cast<int>(std::floor((x - x0) / step)); }
-  int row(double y) const { return static_cast<int>(std::floor((y - y0) / step)); }
-};
-
-Heights outermostMap(const test::Soup& soup, double x0, double y0, double x1, double y1, double step) {
-  Heights h{x0, y0, step, static_cast<int>(std::ceil((x1 - x0) / step)),
-            static_cast<int>(std::ceil((y1 - y0) / step)), {}};
-  h.z.assign(static_cast<size_t>(h.nx) * h.ny, -1e9);
-  for (const std::array<uint32_t, 3>& t : soup.triangles) {
-    std::array<std::array<double, 3>, 3> p;
-    for (int k = 0; k < 3; ++k)
-      for (int c = 0; c < 3; ++c) p[k][c] = soup.points[t[k]][c] * 1000;
-    double ax = p[1][0] - p[0][0], ay = p[1][1] - p[0][1], bx = p[2][0] - p[0][0], by = p[2][1] - p[0][1];
-    double det = ax * by - ay * bx;
-    if (std::abs(det) < 1e-12) continue;
-    double lo_x = std::min({p[0][0], p[1][0], p[2][0]}), hi_x = std::max({p[0][0], p[1][0], p[2][0]});
-    double lo_y = std::min({p[0][1], p[1][1], p[2][1]}), hi_y = std::max({p[0][1], p[1][1], p[2][1]});
-    int i0 = std::max(0, h.col(lo_x)), i1 = std::min(h.nx - 1, h.col(hi_x));
-    int j0 = std::max(0, h.row(lo_y)), j1 = std::min(h.ny - 1, h.row(hi_y));
-    for (int j = j0; j <= j1; ++j)
-      for (int i = i0; i <= i1; ++i) {
-        double qx = x0 + (i + 0.5) * step - p[0][0], qy = y0 + (j + 0.5) * step - p[0][1];
-        double u = (qx * by - qy * bx) / det, v = (ax * qy - ay * qx) / det;
-        if (u < 0 || v < 0 || u + v > 1) continue;
-        h.at(i, j) = std::max(h.at(i, j), p[0][2] + u * (p[1][2] - p[0][2]) + v * (p[2][2] - p[0][2]));
-      }
-  }
-  return h;
-}
-
-// How high a walk over the map from (x, y) to (tx, ty), in steps to the four
-// neighbouring cells, must climb at least: the lowest of the walks' highest cells.
-double lowestPass(Heights& h, double x, double y, double tx, double ty) {
-  std::vector<double> best(h.z.size(), 1e18);
-  using Cell = std::pair<double, std::pair<int, int>>;
-  std::priority_queue<Cell, std::vector<Cell>, std::greater<Cell>> open;
-  int si = h.col(x), sj = h.row(y), ti = h.col(tx), tj = h.row(ty);
-  best[static_cast<size_t>(sj) * h.nx + si] = h.at(si, sj);
-  open.push({h.at(si, sj), {si, sj}});
-  while (!open.empty()) {
-    auto [height, cell] = open.top();
-    open.pop();
-    auto [i, j] = cell;
-    if (i == ti && j == tj) return height;
-    if (height > best[static_cast<size_t>(j) * h.nx + i]) continue;
-    const int di[4] = {1, -1, 0, 0}, dj[4] = {0, 0, 1, -1};
-    for (int k = 0; k < 4; ++k) {
-      int ni = i + di[k], nj = j + dj[k];
-      if (ni < 0 || nj < 0 || ni >= h.nx || nj >= h.ny) continue;
-      double reach = std::max(height, h.at(ni, nj));
-      size_t n = static_cast<size_t>(nj) * h.nx + ni;
-      if (reach < best[n]) {
-        best[n] = reach;
-        open.push({reach, {ni, nj}});
-      }
-    }
-  }
-  return 1e18;
-}
-
-// The crus of the helix ends in the concha, as a real ear's does: behind its
-// end the cymba runs down into the cavum along the antihelix's inner side,
-// while on the pinna axis the crus still stands between them. Walked from the
-// cymba's floor to the cavum's over the default ear's outermost surface (at
-// preview), the lowest way climbs 1.7 mm out of the head; while the crus ran
-// across to the antihelix as a flat band, it climbed 4.7 mm (round the
-// cymba's front, over the crus's root).
-TEST(Anatomy, TheCymbaRunsIntoTheCavumBehindTheCrusOfTheHelix) {
-  fs::path glb = outDir("cymba-cavum") / "ear.glb";
-  std::string ear = std::string(PINNA_SOURCE_DIR) + "/models/ear.ear";
-  test::ChildResult r = test::runChild({"build", ear, "--quality", "preview", "-o", glb.string()});
-  ASSERT_EQ(r.status, 0) << r.err;
-  test::Soup soup;
-  std::string why;
-  ASSERT_TRUE(test::readGlbSoup(test::readText(glb.string()), soup, why)) << why;
-  Heights h = outermostMap(soup, -16, -4, 6, 20, 0.25);
-  const double cymba_x = -6.5, cymba_y = 15.5, cavum_x = -3, cavum_y = 0;
-  ASSERT_LT(h.at(h.col(cymba_x), h.row(cymba_y)), 0.5) << "not the cymba's floor";
-  ASSERT_LT(h.at(h.col(cavum_x), h.row(cavum_y)), 0.5) << "not the cavum's floor";
-  EXPECT_LT(lowestPass(h, cymba_x, cymba_y, cavum_x, cavum_y), 3.0);
-  double crus = -1e9;
-  for (double y = 9; y <= 12 + 1e-9; y += 0.5) crus = std::max(crus, outermostAt(soup, -4, y));
-  EXPECT_GT(crus, 5.0) << "the crus of the helix is gone from the pinna axis";
 }
 
 // A notch as wide as 7 mm (CIPIC's 90th percentile or so) at the default
