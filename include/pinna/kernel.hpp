@@ -15,10 +15,13 @@
 namespace pinna {
 
 /// Triangulates a simple polygon (concave and overhanging shapes allowed) by a
-/// constrained Delaunay triangulation, keeping the triangles inside it.
-/// Triangles index into `polygon` and run counterclockwise. Returns false if
-/// the polygon crosses itself or repeats a point.
-bool triangulatePolygon(const std::vector<Vec2>& polygon, std::vector<std::array<int, 3>>& triangles);
+/// constrained Delaunay triangulation, keeping the triangles inside it, with
+/// the points `inner` (strictly inside it) as further vertices. Triangles
+/// index into `polygon` (0 .. n-1), then `inner` (n ..), and run
+/// counterclockwise. Returns false if the polygon crosses itself or repeats a
+/// point, or an inner point is not strictly inside it or repeats a point.
+bool triangulatePolygon(const std::vector<Vec2>& polygon, std::vector<std::array<int, 3>>& triangles,
+                        const std::vector<Vec2>& inner = {});
 
 /// The convex hull of `points`: its corners counterclockwise from the
 /// smallest (by x, then y), without points on its edges (CGAL's

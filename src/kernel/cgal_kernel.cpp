@@ -70,9 +70,11 @@ void markDomains(CDT& ct, CDT::Face_handle start, int index, std::list<CDT::Edge
 
 }  // namespace
 
-bool triangulatePolygon(const std::vector<Vec2>& polygon, std::vector<std::array<int, 3>>& triangles) {
+bool triangulatePolygon(const std::vector<Vec2>& polygon, std::vector<std::array<int, 3>>& triangles,
+                        const std::vector<Vec2>& inner) {
   triangles.clear();
   const int n = static_cast<int>(polygon.size());
+  const int k = static_cast<int>(inner.size());
   if (n < 3) return false;
   CDT cdt;
   std::vector<CDT::Vertex_handle> vh(static_cast<size_t>(n));
@@ -84,6 +86,9 @@ bool triangulatePolygon(const std::vector<Vec2>& polygon, std::vector<std::array
   for (int i = 0; i < n; ++i) cdt.insert_constraint(vh[i], vh[(i + 1) % n]);
   // A crossing constraint adds a vertex at the crossing.
   if (static_cast<int>(cdt.number_of_vertices()) != n) return false;
+  for (int i = 0; i < k; ++i) cdt.insert(K::Point_2(inner[i].x, inner[i].y))->info() = n + i;
+  // An inner point on an outline point, or on the outline, is refused.
+  if (static_cast<int>(cdt.number_of_vertices()) != n + k) return false;
   for (CDT::Face_handle f : cdt.all_face_handles()) f->info().nesting = -1;
   std::list<CDT::Edge> border;
   markDomains(cdt, cdt.infinite_face(), 0, border);
@@ -97,7 +102,9 @@ bool triangulatePolygon(const std::vector<Vec2>& polygon, std::vector<std::array
     if (!f->info().inside()) continue;
     triangles.push_back({f->vertex(0)->info(), f->vertex(1)->info(), f->vertex(2)->info()});
   }
-  return static_cast<int>(triangles.size()) == n - 2;
+  // A simple polygon with k points inside it has n - 2 + 2k triangles; an
+  // inner point outside the polygon leaves fewer.
+  return static_cast<int>(triangles.size()) == n - 2 + 2 * k;
 }
 
 bool selfIntersects(const Mesh& mesh) {

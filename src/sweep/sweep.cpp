@@ -369,6 +369,68 @@ bool starShaped(const std::vector<Vec2>& ring) {
   return std::fabs(total - 2 * kPi) < 1e-6;
 }
 
+// Points on a triangular lattice spaced like the ring's points (its mean
+// spacing h), strictly inside the ring and at least 0.6 h from it: with the
+// ring, a constrained Delaunay triangulation of them has well-shaped faces.
+// Rows are scanned against the ring's crossings, and each point is checked
+// only against the ring's segments in the cells of an h-grid around it, so
+// the cost is linear in the points made. None (the ring alone is capped)
+// where there would be more than kMaxSweepPoints of them.
+std::vector<Vec2> capLattice(const std::vector<Vec2>& ring) {
+  const size_t n = ring.size();
+  double perim = 0;
+  Vec2 lo(1e300), hi(-1e300);
+  for (size_t j = 0; j < n; ++j) {
+    perim += glm::length(ring[(j + 1) % n] - ring[j]);
+    lo = glm::min(lo, ring[j]);
+    hi = glm::max(hi, ring[j]);
+  }
+  std::vector<Vec2> out;
+  if (n < 3 || !(perim > 0)) return out;
+  const double h = perim / static_cast<double>(n), rowStep = h * std::sqrt(3.0) / 2, clear = 0.6 * h;
+  const double cols = std::floor((hi.x - lo.x) / h) + 1, rows = std::floor((hi.y - lo.y) / rowStep) + 1;
+  if (!(cols * rows <= static_cast<double>(kMaxSweepPoints))) return out;
+  const int nc = static_cast<int>(cols) + 1, nr = static_cast<int>(std::floor((hi.y - lo.y) / h)) + 2;
+  std::vector<std::vector<size_t>> cells(static_cast<size_t>(nc) * static_cast<size_t>(nr));
+  auto cellOf = [&](double v, double origin, int count) {
+    return std::clamp(static_cast<int>(std::floor((v - origin) / h)), 0, count - 1);
+  };
+  for (size_t j = 0; j < n; ++j) {
+    const Vec2 a = ring[j], b = ring[(j + 1) % n];
+    for (int cy = cellOf(std::min(a.y, b.y) - clear, lo.y, nr); cy <= cellOf(std::max(a.y, b.y) + clear, lo.y, nr); ++cy)
+      for (int cx = cellOf(std::min(a.x, b.x) - clear, lo.x, nc); cx <= cellOf(std::max(a.x, b.x) + clear, lo.x, nc); ++cx)
+        cells[static_cast<size_t>(cy) * static_cast<size_t>(nc) + static_cast<size_t>(cx)].push_back(j);
+  }
+  std::vector<double> xs;
+  for (int r = 1; lo.y + r * rowStep < hi.y; ++r) {
+    const double y = lo.y + r * rowStep;
+    xs.clear();
+    for (size_t j = 0; j < n; ++j) {
+      const Vec2 a = ring[j], b = ring[(j + 1) % n];
+      if ((a.y > y) != (b.y > y)) xs.push_back(a.x + (y - a.y) / (b.y - a.y) * (b.x - a.x));
+    }
+    std::sort(xs.begin(), xs.end());
+    for (size_t k = 0; k + 1 < xs.size(); k += 2) {
+      const double shift = r % 2 ? 0.5 * h : 0.0;
+      for (double x = lo.x + shift + h * std::ceil((xs[k] - lo.x - shift) / h); x < xs[k + 1]; x += h) {
+        const Vec2 q(x, y);
+        bool near = false;
+        for (size_t j : cells[static_cast<size_t>(cellOf(y, lo.y, nr)) * static_cast<size_t>(nc) +
+                              static_cast<size_t>(cellOf(x, lo.x, nc))]) {
+          const Vec2 a = ring[j], e = ring[(j + 1) % n] - a;
+          const double t = std::clamp(glm::dot(q - a, e) / std::max(glm::dot(e, e), 1e-300), 0.0, 1.0);
+          if (glm::length(q - (a + t * e)) < clear) {
+            near = true;
+            break;
+          }
+        }
+        if (!near) out.push_back(q);
+      }
+    }
+  }
+  return out;
+}
+
 Vec2 rotate2(const Vec2& p, double a) {
   double c = std::cos(a), s = std::sin(a);
   return Vec2(c * p.x - s * p.y, s * p.x + c * p.y);
@@ -625,16 +687,23 @@ bool sweepSolid(const Scene& scene, int index, const SweepOptions& opts, Diagnos
       return true;
     }
     if (style == CapStyle::Flat) {
+      // Points inside the outline, so that the faces are well shaped: a
+      // triangulation of the outline alone is long slivers, which fold when
+      // the surface is faired and smoothed.
+      const std::vector<Vec2> inner = capLattice(top);
       std::vector<std::array<int, 3>> tris;
-      if (!triangulatePolygon(top, tris)) {
+      if (!triangulatePolygon(top, tris, inner)) {
         diags.error(sw.keys[atStart ? 0 : nk - 1].range,
                     "part '" + sw.name + "' cannot be capped flat here: its section crosses itself or repeats a point",
                     "fix the section, or use 'cap round'");
         return false;
       }
+      const int32_t innerBase = static_cast<int32_t>(m.positions.size());
+      for (const Vec2& q : inner) m.positions.push_back(f.p + q.x * f.n + q.y * f.b + lift);
+      auto at = [&](int i) { return i < n ? topBase + i : innerBase + (i - n); };
       for (const auto& t : tris) {
-        if (atStart) tri(topBase + t[0], topBase + t[2], topBase + t[1]);
-        else tri(topBase + t[0], topBase + t[1], topBase + t[2]);
+        if (atStart) tri(at(t[0]), at(t[2]), at(t[1]));
+        else tri(at(t[0]), at(t[1]), at(t[2]));
       }
       return true;
     }

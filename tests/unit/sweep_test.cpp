@@ -340,6 +340,28 @@ part k = sweep p {
     area += 0.5 * (a.x * b.y - b.x * a.y);
   }
   EXPECT_NEAR(st.volume, area * 5, 1e-6 * area * 5);
+  // The caps are well shaped: points inside the outline, spaced like the
+  // ring's, keep every angle of their faces above 20 degrees. The outline's
+  // points alone made faces as thin as 8 degrees here; thin faces on the
+  // floor of a cut fold once the cut is faired and smoothed.
+  double smallest = 180;
+  int capFaces = 0;
+  size_t at = 0;
+  for (int32_t k : pm.mesh.faceSizes) {
+    std::vector<Vec3> f;
+    for (int32_t i = 0; i < k; ++i) f.push_back(pm.mesh.positions[static_cast<size_t>(pm.mesh.faceVerts[at + static_cast<size_t>(i)])]);
+    at += static_cast<size_t>(k);
+    bool cap = true;
+    for (const Vec3& q : f) cap = cap && std::abs(q.z - f[0].z) < 1e-9;
+    if (!cap) continue;
+    ++capFaces;
+    for (size_t i = 0; i < f.size(); ++i) {
+      Vec3 u = f[(i + 1) % f.size()] - f[i], v = f[(i + f.size() - 1) % f.size()] - f[i];
+      smallest = std::min(smallest, std::acos(glm::dot(u, v) / (glm::length(u) * glm::length(v))) * 180 / kPi);
+    }
+  }
+  EXPECT_GT(capFaces, 2 * (80 - 2));
+  EXPECT_GT(smallest, 20.0);
 }
 
 TEST(Sweep, EveryPartOfEveryModelIsClosedAndManifold) {
