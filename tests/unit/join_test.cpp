@@ -789,17 +789,14 @@ TEST(Build, TheRaisedFloorStaysInsideTheBlockOfHead) {
   EXPECT_EQ(outside, 0);
 }
 
-// The cavum's floor and the raised floor's plate are ovals laid square to the
-// head from one point of the tracing to another (`bowl_top` to `bowl_bottom`,
-// `floor_top` to `floor_bottom`, carried by pinna_frame): the long axis of
-// each one's outline on the head runs along the line between its points,
-// however far the pinna is turned. The floor, swept into the head, turns the
-// other way from the plate, swept out of it: given the plate's turn, it lay
-// 22 degrees off its line in the default ear and 62 in one turned back 44.
-TEST(Build, TheCavumsFloorAndItsPlateLieAlongTheirEnds) {
-  struct Oval {
-    const char *part, *top, *bottom;
-  };
+// The raised floor's plate is an oval laid square to the head from one point
+// of the tracing to another (`floor_top` to `floor_bottom`, carried by
+// pinna_frame): the long axis of its outline on the head runs along the line
+// between them, however far the pinna is turned. (An oval swept the other
+// way, into the head, takes the opposite turn: the cavum's floor, once such
+// an oval given the plate's turn, lay 22 degrees off its line in the default
+// ear and 62 in one turned back 44.)
+TEST(Build, TheRaisedFloorsPlateLiesAlongItsEnds) {
   for (const char* theta1 : {"6deg", "23.9deg", "44deg"}) {
     SCOPED_TRACE(theta1);
     Diagnostics d;
@@ -807,33 +804,29 @@ TEST(Build, TheCavumsFloorAndItsPlateLieAlongTheirEnds) {
     eo.defines = {{"theta1", theta1}};
     Scene s = evaluateFile(std::string(PINNA_SOURCE_DIR) + "/models/ear.ear", eo, d);
     ASSERT_FALSE(d.hasErrors()) << d.formatBrief();
-    for (const Oval& o : {Oval{"bowl", "bowl_top", "bowl_bottom"}, Oval{"concha_floor", "floor_top", "floor_bottom"}}) {
-      SCOPED_TRACE(o.part);
-      auto param = [&](const std::string& name) {
-        for (const ParamInfo& p : s.params)
-          if (p.name == name) return p.value;
-        ADD_FAILURE() << "no param " << name;
-        return Vec3(0);
-      };
-      const Vec3 line = param(o.top) - param(o.bottom);
-      ASSERT_GT(std::hypot(line.x, line.z), 10.0);
-      int solid = -1;
-      for (size_t i = 0; i < s.solids.size(); ++i)
-        if (s.solids[i].kind == Solid::Kind::Sweep && s.solids[i].name == o.part) solid = static_cast<int>(i);
-      ASSERT_GE(solid, 0);
-      PartMesh pm;
-      ASSERT_TRUE(sweepSolid(s, solid, SweepOptions{}, d, pm)) << d.formatBrief();
-      // The outline's principal axis in the head's plane (x, z).
-      double mx = 0, mz = 0;
-      for (const Vec3& p : pm.mesh.positions) mx += p.x, mz += p.z;
-      mx /= pm.mesh.positions.size(), mz /= pm.mesh.positions.size();
-      double sxx = 0, szz = 0, sxz = 0;
-      for (const Vec3& p : pm.mesh.positions)
-        sxx += (p.x - mx) * (p.x - mx), szz += (p.z - mz) * (p.z - mz), sxz += (p.x - mx) * (p.z - mz);
-      const double axis = 0.5 * std::atan2(2 * sxz, szz - sxx);  // from +z toward +x
-      double off = std::abs(axis - std::atan(line.x / line.z)) * 180 / kPi;
-      EXPECT_LT(off, 1.0);
-    }
+    auto param = [&](const std::string& name) {
+      for (const ParamInfo& p : s.params)
+        if (p.name == name) return p.value;
+      ADD_FAILURE() << "no param " << name;
+      return Vec3(0);
+    };
+    const Vec3 line = param("floor_top") - param("floor_bottom");
+    ASSERT_GT(std::hypot(line.x, line.z), 10.0);
+    int solid = -1;
+    for (size_t i = 0; i < s.solids.size(); ++i)
+      if (s.solids[i].kind == Solid::Kind::Sweep && s.solids[i].name == "concha_floor") solid = static_cast<int>(i);
+    ASSERT_GE(solid, 0);
+    PartMesh pm;
+    ASSERT_TRUE(sweepSolid(s, solid, SweepOptions{}, d, pm)) << d.formatBrief();
+    // The outline's principal axis in the head's plane (x, z).
+    double mx = 0, mz = 0;
+    for (const Vec3& p : pm.mesh.positions) mx += p.x, mz += p.z;
+    mx /= pm.mesh.positions.size(), mz /= pm.mesh.positions.size();
+    double sxx = 0, szz = 0, sxz = 0;
+    for (const Vec3& p : pm.mesh.positions)
+      sxx += (p.x - mx) * (p.x - mx), szz += (p.z - mz) * (p.z - mz), sxz += (p.x - mx) * (p.z - mz);
+    const double axis = 0.5 * std::atan2(2 * sxz, szz - sxx);  // from +z toward +x
+    EXPECT_LT(std::abs(axis - std::atan(line.x / line.z)) * 180 / kPi, 1.0);
   }
 }
 

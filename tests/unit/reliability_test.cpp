@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <cstdio>
 #include <fstream>
+#include <queue>
 
 #include "../support/process.hpp"
 #include "../support/solid_check.hpp"
@@ -443,6 +444,72 @@ TEST(Anatomy, TheCavumsFloorLiesAtTheHeadBehindTheCanal) {
     }
   EXPECT_LT(highest, 1.5) << "the floor stands out of the head";
   EXPECT_GT(lowest, -3.0) << "the window is over the canal, not the floor";
+}
+
+// The concha is one hollow: behind the crus of the helix, which ends in it,
+// the cymba runs down into the cavum, as in a real ear. Over the outermost
+// surface, the lowest way from the cymba's floor to the cavum's floor behind
+// the canal climbs less than 1.5 mm out of the head (at preview, -0.1 mm);
+// with the cymba a pocket apart and the crus crossing the concha to the
+// antihelix as a band, it climbed 4.6 mm, round the cymba's front.
+TEST(Anatomy, TheCymbaRunsDownIntoTheCavumBehindTheCrus) {
+  fs::path glb = outDir("concha") / "ear.glb";
+  std::string ear = std::string(PINNA_SOURCE_DIR) + "/models/ear.ear";
+  test::ChildResult r = test::runChild({"build", ear, "--quality", "preview", "-o", glb.string()});
+  ASSERT_EQ(r.status, 0) << r.err;
+  test::Soup soup;
+  std::string why;
+  ASSERT_TRUE(test::readGlbSoup(test::readText(glb.string()), soup, why)) << why;
+  // The outermost surface over a 0.25 mm grid of the head's plane, x -14 to
+  // 2 mm, y -2 to 18 mm.
+  const double step = 0.25, x0 = -14, y0 = -2;
+  const int nx = 65, ny = 81;
+  std::vector<double> height(static_cast<size_t>(nx * ny), -1e9);
+  for (const std::array<uint32_t, 3>& t : soup.triangles) {
+    std::array<std::array<double, 3>, 3> p;
+    for (int k = 0; k < 3; ++k)
+      for (int c = 0; c < 3; ++c) p[k][c] = soup.points[t[k]][c] * 1000;
+    double ax = p[1][0] - p[0][0], ay = p[1][1] - p[0][1], bx = p[2][0] - p[0][0], by = p[2][1] - p[0][1];
+    double det = ax * by - ay * bx;
+    if (std::abs(det) < 1e-12) continue;
+    int i0 = std::max(0, static_cast<int>(std::ceil((std::min({p[0][0], p[1][0], p[2][0]}) - x0) / step)));
+    int i1 = std::min(nx - 1, static_cast<int>(std::floor((std::max({p[0][0], p[1][0], p[2][0]}) - x0) / step)));
+    int j0 = std::max(0, static_cast<int>(std::ceil((std::min({p[0][1], p[1][1], p[2][1]}) - y0) / step)));
+    int j1 = std::min(ny - 1, static_cast<int>(std::floor((std::max({p[0][1], p[1][1], p[2][1]}) - y0) / step)));
+    for (int j = j0; j <= j1; ++j)
+      for (int i = i0; i <= i1; ++i) {
+        double qx = x0 + i * step - p[0][0], qy = y0 + j * step - p[0][1];
+        double u = (qx * by - qy * bx) / det, v = (ax * qy - ay * qx) / det;
+        if (u < 0 || v < 0 || u + v > 1) continue;
+        double& h = height[static_cast<size_t>(j * nx + i)];
+        h = std::max(h, p[0][2] + u * (p[1][2] - p[0][2]) + v * (p[2][2] - p[0][2]));
+      }
+  }
+  auto cell = [&](double x, double y) {
+    return static_cast<int>(std::lround((y - y0) / step)) * nx + static_cast<int>(std::lround((x - x0) / step));
+  };
+  const int from = cell(-6.5, 15.5), to = cell(-3, 0);
+  ASSERT_LT(height[static_cast<size_t>(from)], 1.0) << "no cymba floor at the start";
+  ASSERT_LT(height[static_cast<size_t>(to)], 1.0) << "no cavum floor at the end";
+  // The way whose highest point is lowest (Dijkstra on the highest point).
+  std::vector<double> best(height.size(), 1e300);
+  std::priority_queue<std::pair<double, int>, std::vector<std::pair<double, int>>, std::greater<>> open;
+  best[static_cast<size_t>(from)] = height[static_cast<size_t>(from)];
+  open.push({best[static_cast<size_t>(from)], from});
+  while (!open.empty()) {
+    auto [h, c] = open.top();
+    open.pop();
+    if (c == to) break;
+    if (h > best[static_cast<size_t>(c)]) continue;
+    const int i = c % nx, j = c / nx;
+    for (auto [di, dj] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
+      if (i + di < 0 || i + di >= nx || j + dj < 0 || j + dj >= ny) continue;
+      const int n = (j + dj) * nx + i + di;
+      const double nh = std::max(h, height[static_cast<size_t>(n)]);
+      if (nh < best[static_cast<size_t>(n)]) best[static_cast<size_t>(n)] = nh, open.push({nh, n});
+    }
+  }
+  EXPECT_LT(best[static_cast<size_t>(to)], 1.5);
 }
 
 // A notch as wide as 7 mm (CIPIC's 90th percentile or so) at the default
