@@ -402,15 +402,36 @@ TEST(Reliability, ANarrowEarWithANarrowCavumBuilds) {
   test::expectOneSolidFile(glb.string());
 }
 
+// The default ear built at preview into outDir(dir), read back (empty, with
+// a failure recorded, if it is not built).
+test::Soup defaultEarAtPreview(const std::string& dir) {
+  fs::path glb = outDir(dir) / "ear.glb";
+  std::string ear = std::string(PINNA_SOURCE_DIR) + "/models/ear.ear";
+  test::ChildResult r = test::runChild({"build", ear, "--quality", "preview", "-o", glb.string()});
+  test::Soup soup;
+  std::string why;
+  EXPECT_EQ(r.status, 0) << r.err;
+  if (r.status == 0) {
+    EXPECT_TRUE(test::readGlbSoup(test::readText(glb.string()), soup, why)) << why;
+  }
+  return soup;
+}
+
+// A triangle of `soup` (in metres) in mm.
+std::array<std::array<double, 3>, 3> triangleMm(const test::Soup& soup, const std::array<uint32_t, 3>& t) {
+  std::array<std::array<double, 3>, 3> p;
+  for (int k = 0; k < 3; ++k)
+    for (int c = 0; c < 3; ++c) p[k][c] = soup.points[t[k]][c] * 1000;
+  return p;
+}
+
 // How far out of the head (+z, mm) the outermost surface of `soup` (in
 // metres) lies over the point (x, y) mm of the head's plane; -1e9 where no
 // triangle covers it.
 double outermostAt(const test::Soup& soup, double x, double y) {
   double best = -1e9;
   for (const std::array<uint32_t, 3>& t : soup.triangles) {
-    std::array<std::array<double, 3>, 3> p;
-    for (int k = 0; k < 3; ++k)
-      for (int c = 0; c < 3; ++c) p[k][c] = soup.points[t[k]][c] * 1000;
+    const std::array<std::array<double, 3>, 3> p = triangleMm(soup, t);
     double ax = p[1][0] - p[0][0], ay = p[1][1] - p[0][1], bx = p[2][0] - p[0][0], by = p[2][1] - p[0][1];
     double det = ax * by - ay * bx;
     if (std::abs(det) < 1e-12) continue;
@@ -428,13 +449,8 @@ double outermostAt(const test::Soup& soup, double x, double y) {
 // outermost surface stood 5.1 to 7.9 mm out of the head (at preview) while
 // its bowl was pressed in round the canal only.
 TEST(Anatomy, TheCavumsFloorLiesAtTheHeadBehindTheCanal) {
-  fs::path glb = outDir("cavum-floor") / "ear.glb";
-  std::string ear = std::string(PINNA_SOURCE_DIR) + "/models/ear.ear";
-  test::ChildResult r = test::runChild({"build", ear, "--quality", "preview", "-o", glb.string()});
-  ASSERT_EQ(r.status, 0) << r.err;
-  test::Soup soup;
-  std::string why;
-  ASSERT_TRUE(test::readGlbSoup(test::readText(glb.string()), soup, why)) << why;
+  const test::Soup soup = defaultEarAtPreview("cavum-floor");
+  ASSERT_FALSE(soup.triangles.empty());
   double highest = -1e9, lowest = 1e9;
   for (double x = -6.5; x <= -3.5 + 1e-9; x += 0.5)
     for (double y = -1.5; y <= 1.5 + 1e-9; y += 0.5) {
@@ -453,22 +469,15 @@ TEST(Anatomy, TheCavumsFloorLiesAtTheHeadBehindTheCanal) {
 // with the cymba a pocket apart and the crus crossing the concha to the
 // antihelix as a band, it climbed 4.6 mm, round the cymba's front.
 TEST(Anatomy, TheCymbaRunsDownIntoTheCavumBehindTheCrus) {
-  fs::path glb = outDir("concha") / "ear.glb";
-  std::string ear = std::string(PINNA_SOURCE_DIR) + "/models/ear.ear";
-  test::ChildResult r = test::runChild({"build", ear, "--quality", "preview", "-o", glb.string()});
-  ASSERT_EQ(r.status, 0) << r.err;
-  test::Soup soup;
-  std::string why;
-  ASSERT_TRUE(test::readGlbSoup(test::readText(glb.string()), soup, why)) << why;
+  const test::Soup soup = defaultEarAtPreview("concha");
+  ASSERT_FALSE(soup.triangles.empty());
   // The outermost surface over a 0.25 mm grid of the head's plane, x -14 to
   // 2 mm, y -2 to 18 mm.
   const double step = 0.25, x0 = -14, y0 = -2;
   const int nx = 65, ny = 81;
   std::vector<double> height(static_cast<size_t>(nx * ny), -1e9);
   for (const std::array<uint32_t, 3>& t : soup.triangles) {
-    std::array<std::array<double, 3>, 3> p;
-    for (int k = 0; k < 3; ++k)
-      for (int c = 0; c < 3; ++c) p[k][c] = soup.points[t[k]][c] * 1000;
+    const std::array<std::array<double, 3>, 3> p = triangleMm(soup, t);
     double ax = p[1][0] - p[0][0], ay = p[1][1] - p[0][1], bx = p[2][0] - p[0][0], by = p[2][1] - p[0][1];
     double det = ax * by - ay * bx;
     if (std::abs(det) < 1e-12) continue;
