@@ -372,25 +372,34 @@ bool starShaped(const std::vector<Vec2>& ring) {
 // Points on a triangular lattice spaced like the ring's points (its mean
 // spacing h), strictly inside the ring and at least 0.6 h from it: with the
 // ring, a constrained Delaunay triangulation of them has well-shaped faces.
-// Rows are scanned against the ring's crossings, and each point is checked
-// only against the ring's segments in the cells of an h-grid around it, so
-// the cost is linear in the points made. None (the ring alone is capped)
-// where there would be more than kMaxSweepPoints of them.
+// At most about 8 points for each of the ring's: a wide outline sampled
+// finely gets a coarser lattice, so a cap stays bounded by its ring (the
+// ear's cavum floor, 128 points round, has about 600 inside). Rows are
+// scanned against the ring's crossings, and each point is checked only
+// against the ring's segments in the cells of a grid around it, so the cost
+// is linear in the points made.
 std::vector<Vec2> capLattice(const std::vector<Vec2>& ring) {
   const size_t n = ring.size();
-  double perim = 0;
+  double perim = 0, area = 0;
   Vec2 lo(1e300), hi(-1e300);
   for (size_t j = 0; j < n; ++j) {
-    perim += glm::length(ring[(j + 1) % n] - ring[j]);
-    lo = glm::min(lo, ring[j]);
-    hi = glm::max(hi, ring[j]);
+    const Vec2 a = ring[j], b = ring[(j + 1) % n];
+    perim += glm::length(b - a);
+    area += 0.5 * (a.x * b.y - b.x * a.y);
+    lo = glm::min(lo, a);
+    hi = glm::max(hi, a);
   }
   std::vector<Vec2> out;
   if (n < 3 || !(perim > 0)) return out;
-  const double h = perim / static_cast<double>(n), rowStep = h * std::sqrt(3.0) / 2, clear = 0.6 * h;
-  const double cols = std::floor((hi.x - lo.x) / h) + 1, rows = std::floor((hi.y - lo.y) / rowStep) + 1;
+  double h = perim / static_cast<double>(n);
+  const double expected = std::abs(area) / (h * h * std::sqrt(3.0) / 2), most = 8.0 * static_cast<double>(n);
+  if (expected > most) h *= std::sqrt(expected / most);
+  const double rowStep = h * std::sqrt(3.0) / 2, clear = 0.6 * h;
+  const double cols = std::floor((hi.x - lo.x) / h) + 1, rows = std::floor((hi.y - lo.y) / h) + 2;
+  // The grid of cells stays bounded too: an outline far thinner than its
+  // bounding box gets no points.
   if (!(cols * rows <= static_cast<double>(kMaxSweepPoints))) return out;
-  const int nc = static_cast<int>(cols) + 1, nr = static_cast<int>(std::floor((hi.y - lo.y) / h)) + 2;
+  const int nc = static_cast<int>(cols) + 1, nr = static_cast<int>(rows);
   std::vector<std::vector<size_t>> cells(static_cast<size_t>(nc) * static_cast<size_t>(nr));
   auto cellOf = [&](double v, double origin, int count) {
     return std::clamp(static_cast<int>(std::floor((v - origin) / h)), 0, count - 1);

@@ -364,6 +364,46 @@ part k = sweep p {
   EXPECT_GT(smallest, 20.0);
 }
 
+// A flat cap's points stay bounded by its ring: a wide concave outline
+// sampled finely (4096 points round a hook 120 mm across) gets a coarser
+// lattice inside it, at most about 8 points for each of the ring's. At the
+// ring's own spacing the lattice would pass the sweep's limit of points, and
+// the cap went back to the outline's slivers (no point inside).
+TEST(Sweep, AFineWideFlatCapStaysBoundedByItsRing) {
+  std::string src = R"(section hook {
+  start (0, 0)
+  line (120, 0)
+  line (120, 120)
+  line (80, 120)
+  line (80, 40)
+  line (40, 40)
+  curve (40, 100), (60, 140), (0, 160)
+  line (0, 0)
+}
+path p {
+  start (0, 0, 0)
+  line (0, 0, 5)
+}
+part k = sweep p {
+  samples 4096
+  between 0
+  cap flat
+  key 0 hook
+  key 1 hook
+}
+)";
+  Scene s = sceneOf(src);
+  PartMesh pm;
+  Diagnostics d;
+  ASSERT_TRUE(sweepSolid(s, 0, SweepOptions{}, d, pm)) << d.formatBrief();
+  const size_t ring = 4096, inside = pm.mesh.positions.size() - 2 * ring;
+  EXPECT_GT(inside, 2 * ring);           // the caps have points inside
+  EXPECT_LE(inside, 2 * 9 * ring);       // but about 8 per ring point at most
+  MeshStats st = meshStats(pm.mesh);
+  EXPECT_TRUE(st.closed());
+  EXPECT_TRUE(st.manifold());
+}
+
 TEST(Sweep, EveryPartOfEveryModelIsClosedAndManifold) {
   int checked = 0;
   test::forEachModel([&](const std::string& path, const Scene& s, Diagnostics& d) {
