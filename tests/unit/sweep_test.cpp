@@ -299,29 +299,16 @@ TEST(Sweep, TightSweepIsReportedAsCrimped) {
   EXPECT_TRUE(d2.hasErrors());
 }
 
+// A hook-shaped (concave) outline, scaled, swept 5 mm up and capped flat.
+std::string hookSweep(const std::string& settings, double scale = 1) {
+  return "section hook {\n  start (0, 0)\n  line (6, 0)\n  line (6, 6)\n  line (4, 6)\n  line (4, 2)\n"
+         "  line (2, 2)\n  curve (2, 5), (3, 7), (0, 8)\n  line (0, 0)\n  scale " + std::to_string(scale) +
+         "\n}\npath p {\n  start (0, 0, 0)\n  line (0, 0, 5)\n}\npart k = sweep p {\n  " + settings +
+         "\n  cap flat\n  key 0 hook\n  key 1 hook\n}\n";
+}
+
 TEST(Sweep, ConcaveFlatCapsAreRealTriangulations) {
-  std::string src = R"(section hook {
-  start (0, 0)
-  line (6, 0)
-  line (6, 6)
-  line (4, 6)
-  line (4, 2)
-  line (2, 2)
-  curve (2, 5), (3, 7), (0, 8)
-  line (0, 0)
-}
-path p {
-  start (0, 0, 0)
-  line (0, 0, 5)
-}
-part k = sweep p {
-  samples 80
-  cap flat
-  key 0 hook
-  key 1 hook
-}
-)";
-  Scene s = sceneOf(src);
+  Scene s = sceneOf(hookSweep("samples 80"));
   PartMesh pm;
   Diagnostics d;
   ASSERT_TRUE(sweepSolid(s, 0, SweepOptions{}, d, pm)) << d.formatBrief();
@@ -370,29 +357,7 @@ part k = sweep p {
 // ring's own spacing the lattice would pass the sweep's limit of points, and
 // the cap went back to the outline's slivers (no point inside).
 TEST(Sweep, AFineWideFlatCapStaysBoundedByItsRing) {
-  std::string src = R"(section hook {
-  start (0, 0)
-  line (120, 0)
-  line (120, 120)
-  line (80, 120)
-  line (80, 40)
-  line (40, 40)
-  curve (40, 100), (60, 140), (0, 160)
-  line (0, 0)
-}
-path p {
-  start (0, 0, 0)
-  line (0, 0, 5)
-}
-part k = sweep p {
-  samples 4096
-  between 0
-  cap flat
-  key 0 hook
-  key 1 hook
-}
-)";
-  Scene s = sceneOf(src);
+  Scene s = sceneOf(hookSweep("samples 4096\n  between 0", 20));
   PartMesh pm;
   Diagnostics d;
   ASSERT_TRUE(sweepSolid(s, 0, SweepOptions{}, d, pm)) << d.formatBrief();
