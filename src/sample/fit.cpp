@@ -278,11 +278,33 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
     quality = Quality::Final;
     Measurement fm;
     Diagnostics attempt;
-    bool finalBuilt = build(fm, attempt);
+    // A final build can also go over an edge its preview stops short of: a
+    // measure not asked that the preview read is lost, or a length not asked
+    // jumps from the preview's (asked d2 10.46 mm alone, the preview steps
+    // took its param to 11 mm, where the final surface's crus of the helix
+    // has come down onto the tragus: d1 read 29 mm, d4 nothing). Such a build
+    // is no place to polish from (each step back would stray from it), so it
+    // counts as one that did not build. The final surface reads up to about
+    // a millimetre off its preview anyway (the default ear's d7 1.05 mm, its
+    // d4 1.07), so only a jump past 3 mm and 30% counts.
+    auto overEdge = [&](const Measurement& fin, const Measurement& pre) {
+      for (int i = 0; i < kMeasureCount; ++i) {
+        const auto u = static_cast<size_t>(i);
+        if (targets.count(i) || !pre.value[u]) continue;
+        if (!fin.value[u]) return true;
+        if (i >= 8) continue;  // the angles are the pose's, taken on the whole outline
+        const double jump = std::abs(*fin.value[u] - *pre.value[u]);
+        if (jump > 3.0 && jump > 0.3 * std::abs(*pre.value[u])) return true;
+      }
+      return false;
+    };
+    bool finalBuilt = build(fm, attempt) && !overEdge(fm, previewAt);
     // A blend can fold at final quality where the preview had none to fold:
     // walk the params back toward the asked values (where the fit started),
     // then on toward the script's own, until a final build succeeds, so the
-    // fit never hands out params that do not build.
+    // fit never hands out params that do not build. On the way to the asked
+    // values a build must not have gone over an edge that both the preview
+    // at the fit's end and the fit's first preview stop short of.
     Eigen::VectorXd start(n), own(n);
     const std::map<int, double> ownValues = finalBuilt ? std::map<int, double>{} : home();
     for (Eigen::Index k = 0; k < n; ++k) {
@@ -298,7 +320,7 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
       walked = true;
       for (Eigen::Index k = 0; k < n; ++k) param[fit[static_cast<size_t>(k)]] = x[k];
       Diagnostics again;
-      finalBuilt = build(fm, again);
+      finalBuilt = build(fm, again) && (b >= 3 || !overEdge(fm, previewAt) || !overEdge(fm, firstPreview));
       if (finalBuilt && b >= 3) out.homeward = std::max(out.homeward, b == 3 ? 0.5 : 1.0);
     }
     if (finalBuilt) {

@@ -56,6 +56,11 @@ const std::vector<Target>& targets() {
       {"tall_cavum", {{"d1", 21}}, {"d7"}},
       {"short_cymba", {{"d2", 5.5}}},
       {"tall_cymba", {{"d2", 8.5}}},
+      // CIPIC's largest (subject 59's left ear). Past a param of about 10.5 mm
+      // the final surface's crus of the helix comes down onto the tragus (d1
+      // then reads 29 mm and d4 nothing) while the preview's stops short of
+      // it: the fit must not hand out that ear. The notch widens with it.
+      {"tallest_cymba", {{"d2", 10.46}}, {"d7"}},
       // The crus of the helix at the top of its travel: past it the inferior
       // crus goes down and the upper ear's front comes down over it.
       {"shorter_fossa", {{"d4", 11}}},
