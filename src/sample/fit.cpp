@@ -281,8 +281,9 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
     // A final build can also go over an edge its preview stops short of: a
     // measure not asked that the preview read is lost, or a length not asked
     // jumps from the preview's (asked d2 10.46 mm alone, the preview steps
-    // took its param to 11 mm, where the final surface's crus of the helix
-    // has come down onto the tragus: d1 read 29 mm, d4 nothing). Such a build
+    // took its param to 11.7 mm, where the preview reads d2 10.50 and the
+    // final surface's crus of the helix has come down onto the tragus, as it
+    // does past about 10.5 mm: d1 read 29 mm, d4 nothing). Such a build
     // is no place to polish from (each step back would stray from it), so it
     // counts as one that did not build. The final surface reads up to about
     // a millimetre off its preview anyway (the default ear's d7 1.05 mm, its
