@@ -207,9 +207,11 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
   // another: the incisure's notch into the pit round the canal, where d7
   // falls from 5.2 to 1.7 mm within a twentieth of a millimetre of d1). The
   // angles are the pose's, taken on the whole outline, and a round outline
-  // has no axis of its own: theta1 may turn by any amount there.
+  // has no axis of its own: theta1 may turn by any amount there. How far is
+  // far: `share` of the first build's length, and at least `least` mm.
   const Measurement firstPreview = m;
-  auto strays = [&](const Measurement& next, const Measurement& from, const Measurement& first) {
+  auto straysBy = [&](const Measurement& next, const Measurement& from, const Measurement& first, double share,
+                      double least) {
     for (int i = 0; i < kMeasureCount; ++i) {
       const auto u = static_cast<size_t>(i);
       if (targets.count(i) || !first.value[u]) continue;
@@ -219,11 +221,14 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
       }
       if (i >= 8) continue;
       const double away = std::abs(*next.value[u] - *first.value[u]);
-      const double limit = std::max(0.15 * std::abs(*first.value[u]), 1.0);
+      const double limit = std::max(share * std::abs(*first.value[u]), least);
       const double before = from.value[u] ? std::abs(*from.value[u] - *first.value[u]) : HUGE_VAL;
       if (away > limit && away > before) return true;
     }
     return false;
+  };
+  auto strays = [&](const Measurement& next, const Measurement& from, const Measurement& first) {
+    return straysBy(next, from, first, 0.15, 1.0);
   };
   out.converged = close(r);
   // Broyden's update of a Jacobian from a step dx that changed the measures
@@ -288,17 +293,7 @@ bool fitToMeasures(const std::string& path, const EvalOptions& base, const std::
     // counts as one that did not build. The final surface reads up to about
     // a millimetre off its preview anyway (the default ear's d7 1.05 mm, its
     // d4 1.07), so only a jump past 3 mm and 30% counts.
-    auto overEdge = [&](const Measurement& fin, const Measurement& pre) {
-      for (int i = 0; i < kMeasureCount; ++i) {
-        const auto u = static_cast<size_t>(i);
-        if (targets.count(i) || !pre.value[u]) continue;
-        if (!fin.value[u]) return true;
-        if (i >= 8) continue;  // the angles are the pose's, taken on the whole outline
-        const double jump = std::abs(*fin.value[u] - *pre.value[u]);
-        if (jump > 3.0 && jump > 0.3 * std::abs(*pre.value[u])) return true;
-      }
-      return false;
-    };
+    auto overEdge = [&](const Measurement& fin, const Measurement& pre) { return straysBy(fin, pre, pre, 0.3, 3.0); };
     bool finalBuilt = build(fm, attempt) && !overEdge(fm, previewAt);
     // A blend can fold at final quality where the preview had none to fold:
     // walk the params back toward the asked values (where the fit started),
