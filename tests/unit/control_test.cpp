@@ -6,7 +6,10 @@
 // The measures not asked stay near the default ear's: within 10% (angles
 // 3 degrees) of what it measures, shifted as the script derives them from
 // the asked ones (d1, d2 and d4 follow d5, d3 follows d6), but for those
-// each target names as known to drift (the README lists them).
+// each target names as known to drift (the README lists them). The surface
+// has no creases: its largest dihedral angle is at most 25 degrees, as the
+// default ear's, but for the creases the README lists, each held under a
+// ceiling a little over what it measures so that it can only get better.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -18,6 +21,8 @@
 #include <vector>
 
 #include "../support/process.hpp"
+#include "pinna/export.hpp"
+#include "pinna/mesh.hpp"
 #include "pinna/population.hpp"
 #include "test_util.hpp"
 
@@ -26,10 +31,15 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// The largest dihedral angle of a surface without creases (the default
+// ear's test, Build.TheDefaultEarHasNoCreases, asks the same).
+constexpr double kNoCrease = 25;
+
 struct Target {
   const char* name;
   std::vector<std::pair<const char*, double>> asks;  // measure -> mm or degrees
   std::vector<const char*> drifts = {};  // measures not asked known to leave 8% (2.4 degrees) of the default's
+  double creaseCeiling = kNoCrease;       // the largest dihedral angle allowed, degrees
 };
 
 // Single measures from low to high in their CIPIC range, and mixes of them:
@@ -43,13 +53,13 @@ const std::vector<Target>& targets() {
   static const std::vector<Target> t = {
       {"tall_wide_tilted", {{"d5", 70}, {"d6", 33}, {"theta1", 30}}},
       {"short", {{"d5", 58}}},
-      {"tall", {{"d5", 74}}},
-      {"narrow", {{"d6", 25}}},
+      {"tall", {{"d5", 74}}, {}, 40},  // a crease, 35.8: the crus of the helix's cut end
+      {"narrow", {{"d6", 25}}, {}, 31},  // 28.0: low on the antihelix, by the cavum's back wall
       {"wide", {{"d6", 33}}},
       {"upright", {{"theta1", 12}}},
       {"leaning", {{"theta1", 35}}},
-      {"flat", {{"theta2", 22}}},
-      {"flared", {{"theta2", 34}}, {"d3"}},
+      {"flat", {{"theta2", 22}}, {}, 33},  // 30.2: where the top of the helix meets the head
+      {"flared", {{"theta2", 34}}, {"d3"}, 28},  // 25.4: beside the notch, below the tragus
       {"short_cavum", {{"d1", 16.5}}},
       // Past the incisure's travel the crura and the upper ear's front go down.
       {"shortest_cavum", {{"d1", 14.32}}},  // CIPIC's smallest
@@ -63,13 +73,13 @@ const std::vector<Target>& targets() {
       {"tallest_cymba", {{"d2", 10.46}}, {"d7"}},
       // The crus of the helix at the top of its travel: past it the inferior
       // crus goes down and the upper ear's front comes down over it.
-      {"shorter_fossa", {{"d4", 11}}},
+      {"shorter_fossa", {{"d4", 11}}, {}, 29},  // 26.4: where the top of the helix meets the head
       {"short_fossa_short_cymba", {{"d4", 10}, {"d2", 6}}},
       {"shortest_fossa", {{"d4", 7.84}, {"d2", 7.3}}},  // as CIPIC subject 127's right ear
       {"tall_fossa", {{"d4", 16.5}}},
       // CIPIC's largest: the upper ear stretches, and the ear grows with it;
       // the crura at the bottom of their travel, d2 grows too.
-      {"tallest_fossa", {{"d4", 22.4}}, {"d2", "d5"}},
+      {"tallest_fossa", {{"d4", 22.4}}, {"d2", "d5"}, 35},  // 31.2: the top of the tragus
       {"narrow_notch", {{"d7", 4.2}}},
       {"narrowest_notch", {{"d7", 2.7}}},  // CIPIC's smallest
       {"wide_notch", {{"d7", 7}}},
@@ -81,19 +91,24 @@ const std::vector<Target>& targets() {
       {"wide_cavum", {{"d3", 16}}},
       // A cavum wider than the lower back's shift makes it (past about 0.54
       // of d6): the upper ear's front is drawn back.
-      {"wider_cavum", {{"d3", 17}}},
+      // A wide cavum leaves a fold 11-13 mm out of the head, above the
+      // antihelix's fork between it and the inferior crus (127.0, 117.0, 106.4).
+      {"wider_cavum", {{"d3", 17}}, {}, 140},
       // Its d7 reads 5.26, 4.92, 5.22, 6.11 and 5.32 mm as the d3 param goes
       // from 15.5 to 16.2 mm (d6 26.51 mm, without the fit): the notch's
       // surface, not its place, moves the reading there.
-      {"narrow_ear_wide_cavum", {{"d6", 27}, {"d3", 15.5}}, {"d7"}},
-      {"wide_ear_wide_cavum", {{"d6", 33}, {"d3", 19.5}}},  // d3 near its ceiling there, 0.59 of d6
-      {"small_ear", {{"d5", 60}, {"d6", 27}, {"theta2", 24}}},
+      {"narrow_ear_wide_cavum", {{"d6", 27}, {"d3", 15.5}}, {"d7"}, 130},
+      {"wide_ear_wide_cavum", {{"d6", 33}, {"d3", 19.5}}, {}, 120},  // d3 near its ceiling there, 0.59 of d6
+      {"small_ear", {{"d5", 60}, {"d6", 27}, {"theta2", 24}}, {}, 35},  // 31.6: the top of the helix at the head
       {"concha_heights", {{"d1", 17.5}, {"d2", 7.2}, {"d4", 14}}},
       {"large_pose", {{"d5", 67}, {"d6", 31}, {"theta1", 20}, {"theta2", 30}}},
       {"small_ear_tall_cavum", {{"d5", 61}, {"d1", 20}}},
       {"tall_cavum_and_fossa", {{"d1", 20}, {"d4", 16}}, {"d7"}},  // the incisure lower
-      {"shallow_concha", {{"d8", 5.5}}, {"d3"}},
-      {"shallowest_concha", {{"d8", 3.65}}, {"d3", "d7"}},  // CIPIC's smallest
+      // A flap of a few faces 0.2 mm across folded flat (180 degrees) on the
+      // head's surface 8 mm before the canal, where the raised floor meets it.
+      {"shallow_concha", {{"d8", 5.5}}, {"d3"}, 180},
+      // CIPIC's smallest; a crease, 33.3, at the helix's root above the tragus.
+      {"shallowest_concha", {{"d8", 3.65}}, {"d3", "d7"}, 37},
       {"deep_concha", {{"d8", 12}}},
       {"tall_ear_deep_concha", {{"d5", 70}, {"d8", 12}}},
       {"flared_deep_concha", {{"theta2", 34}, {"d8", 11}}, {"d3"}},
@@ -242,6 +257,19 @@ TEST_P(Control, TheBuiltEarMeasuresAsAsked) {
   ASSERT_EQ(built.status, 0) << built.err;
   // One solid, read back from the file (no second shell, such as a hollow inside it).
   test::expectOneSolidFile(glb);
+  {
+    // No creases, or none worse than the listed one; a listed target back
+    // under 25 degrees is said, so that its ceiling can come off.
+    Mesh surface;
+    std::string why;
+    ASSERT_TRUE(readGltf(glb, surface, why)) << why;
+    DihedralStats dh = dihedralStats(weldedAsFloat(surface));
+    const bool listed = t.creaseCeiling > kNoCrease;
+    std::printf("crease: %s max %.2f p99.9 %.2f deg%s\n", t.name, dh.max, dh.p999,
+                !listed ? "" : dh.max <= kNoCrease ? " (listed, but without a crease: take its ceiling off)" : " (listed)");
+    EXPECT_LE(dh.max, t.creaseCeiling);
+    EXPECT_LE(dh.p999, 10.0);
+  }
   test::ChildResult measured = test::runChild({"measure", glb, "--json"});
   ASSERT_EQ(measured.status, 0) << measured.err;
   nlohmann::json m = nlohmann::json::parse(measured.out);
