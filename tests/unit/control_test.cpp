@@ -106,6 +106,7 @@ const std::vector<Target>& targets() {
       {"tall_cavum_and_fossa", {{"d1", 20}, {"d4", 16}}, {"d7"}},  // the incisure lower
       // A flap of a few faces 0.2 mm across folded flat (180 degrees) on the
       // head's surface 8 mm before the canal, where the raised floor meets it.
+      // No angle is larger, so only the p99.9 holds this one.
       {"shallow_concha", {{"d8", 5.5}}, {"d3"}, 180},
       // CIPIC's smallest; a crease, 33.3, at the helix's root above the tragus.
       {"shallowest_concha", {{"d8", 3.65}}, {"d3", "d7"}, 37},
