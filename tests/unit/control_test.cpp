@@ -31,9 +31,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// The largest dihedral angle of a surface without creases (the default
-// ear's test, Build.TheDefaultEarHasNoCreases, asks the same).
-constexpr double kNoCrease = 25;
+using test::kNoCrease;
 
 struct Target {
   const char* name;

@@ -654,7 +654,7 @@ TEST(Build, TheDefaultEarHasNoCreases) {
   ASSERT_TRUE(meshStats(fin).closed());
   DihedralStats f = dihedralStats(fin), p = dihedralStats(pre);
   EXPECT_EQ(f.creaseEdges, 0u);
-  EXPECT_LE(f.max, 25);
+  EXPECT_LE(f.max, test::kNoCrease);
   EXPECT_LE(f.p999, 10);
   EXPECT_GT(p.max, 90);
   EXPECT_GT(p.p999, 90);

@@ -20,6 +20,10 @@
 
 namespace pinna::test {
 
+// The largest dihedral angle, in degrees, of a built surface without creases
+// (the default ear's and the control targets' tests ask it).
+constexpr double kNoCrease = 25;
+
 inline std::string readText(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   std::stringstream ss;
